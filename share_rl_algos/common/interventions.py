@@ -7,20 +7,39 @@ reports one (the clip matters: SB3 inverts tanh on stored actions and clamps at 
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+from typing import Any
+
 import numpy as np
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+
+def executed_buffer_actions(scale_action: Callable[[np.ndarray], np.ndarray], buffer_action: np.ndarray,
+                            infos: Sequence[dict[str, Any]]) -> np.ndarray:
+    """The actions to store for one vectorized step: the policy's ``buffer_action`` rows, replaced by
+    ``clip(scale_action(info["executed_action"]), -1, 1)`` where an env reports an executed action.
+
+    Pure (returns a copy): used by :class:`InterventionMixin` and by the distributed learner
+    (:mod:`share_rl_algos.distributed`) through the same ``_store_transition`` path.
+
+    :param scale_action: the policy's ``scale_action`` (env units -> [-1, 1]).
+    :param buffer_action: ``(n_envs, action_dim)`` actions in policy units.
+    :param infos: one info dict per env.
+    """
+    out = np.array(buffer_action, copy=True)
+    for i, info in enumerate(infos):
+        executed = info.get("executed_action")
+        if executed is not None:
+            scaled = scale_action(np.asarray(executed, dtype=np.float32).reshape(1, -1))
+            out[i] = np.clip(scaled[0], -1.0, 1.0)
+    return out
 
 
 class InterventionMixin:
     """Put before the algorithm class: ``class HILSAC(InterventionMixin, SAC)``."""
 
     def _store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones, infos) -> None:
-        buffer_action = np.array(buffer_action, copy=True)
-        for i, info in enumerate(infos):
-            executed = info.get("executed_action")
-            if executed is not None:
-                scaled = self.policy.scale_action(np.asarray(executed, dtype=np.float32).reshape(1, -1))
-                buffer_action[i] = np.clip(scaled[0], -1.0, 1.0)
+        buffer_action = executed_buffer_actions(self.policy.scale_action, buffer_action, infos)
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
 
 

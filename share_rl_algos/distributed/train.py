@@ -1,0 +1,125 @@
+"""Train SHaRe-RL on HanDD-AMP with N simulated actors on Ray (local by default), resumable.
+
+Same model, demos and operator as ``benchmarks/quick_learning.py`` (RLPD share-rl preset + BC
+term, 20 scripted demos, corrective scripted operator, ``online+demo`` routing); the actors
+collect, the learner (this process) trains and checkpoints every ``--checkpoint-every`` steps.
+
+    python -m share_rl_algos.distributed.train --actors 2 --total-steps 6000 [--no-vision] [--resume]
+    python -m share_rl_algos.distributed.train --address head-node:6379 --actors 8 ...   # a cluster
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import time
+from pathlib import Path
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+
+from share_rl_algos.baselines import make_baseline, make_env
+from share_rl_algos.common.callbacks import TaskMetricsCallback
+from share_rl_algos.distributed.trainer import DistributedTrainer
+from share_rl_algos.rlpd.rlpd import RLPD
+
+BASELINE = "SHaRe-RL"
+ENV_ID = "ShareRL/HanDD-AMP-v0"
+
+
+class Progress(BaseCallback):
+    """Print one line every ``every`` env steps: episodes, success, interventions, policy version, speed."""
+
+    def __init__(self, trainer: DistributedTrainer, metrics: TaskMetricsCallback, every: int) -> None:
+        super().__init__()
+        self.trainer, self.metrics, self.every = trainer, metrics, max(1, every)
+        self._t0 = time.perf_counter()
+        self._n0: int | None = None
+
+    def _on_step(self) -> bool:
+        if self._n0 is None:
+            self._n0 = self.num_timesteps - 1
+        if self.num_timesteps % self.every == 0:
+            recent = self.metrics.episodes[-20:]
+            success = np.mean([e["success"] for e in recent]) if recent else float("nan")
+            rate = np.mean([e["intervention_rate"] for e in recent]) if recent else float("nan")
+            s = self.trainer.stats()
+            speed = (self.num_timesteps - self._n0) / max(1e-9, time.perf_counter() - self._t0)
+            print(f"steps {self.num_timesteps} episodes {len(self.metrics.episodes)} success(20) {success:.2f} "
+                  f"interventions {rate:.2f} policy v{s['policy_version']} (actors {s['actor_policy_versions']}) "
+                  f"{speed:.0f} steps/s restarts {s['actor_restarts']} discarded {s['discarded_steps']}", flush=True)
+        return True
+
+
+def load_demos(model, vision: bool, encoder, demos: int, root: Path) -> int:
+    """The paper's scripted demos (generated under ``root`` on first use) into the demo buffer."""
+    from share_rl_algos.vision.features import encode_observations
+    from share_rl_envs.hil.datasets import load_transitions
+    from share_rl_envs.hil.generate import dataset_id_for, generate
+
+    dataset_id = dataset_id_for(ENV_ID)
+    if not (root / dataset_id).exists():
+        generate(root, ENV_ID, demos=demos, examples=20, seed=0)
+    data = load_transitions(dataset_id, root)
+    keep = lambda obs: {k: v for k, v in obs.items() if vision or k != "image"}  # noqa: E731
+    actions = np.clip(model.policy.scale_action(np.asarray(data.actions, np.float32)), -1.0, 1.0)
+    return model.replay_buffer.add_demo_transitions(
+        encode_observations(keep(data.observations), encoder), encode_observations(keep(data.next_observations), encoder),
+        actions, data.rewards, data.terminations, data.truncations)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--actors", type=int, default=2, help="simulated actors (one env each)")
+    parser.add_argument("--total-steps", type=int, default=6000, help="env steps in total (resumed runs included)")
+    parser.add_argument("--vision", action=argparse.BooleanOptionalAction, default=True,
+                        help="frozen ResNet-10 features (default) or the state-only ablation")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--demos", type=int, default=20, help="scripted demos (0: none)")
+    parser.add_argument("--address", default=None, help="Ray cluster address (default: a local instance)")
+    parser.add_argument("--run-dir", type=Path, default=None, help="checkpoint folder (default runs/distributed/...)")
+    parser.add_argument("--checkpoint-every", type=int, default=1000)
+    parser.add_argument("--broadcast-period", type=float, default=4.0, help="seconds between weight pushes")
+    parser.add_argument("--chunk-steps", type=int, default=10)
+    parser.add_argument("--log-every", type=int, default=100)
+    parser.add_argument("--threads", type=int, default=1, help="torch threads of the learner")
+    parser.add_argument("--resume", action="store_true", help="continue from the checkpoint in --run-dir")
+    args = parser.parse_args(argv)
+    th.set_num_threads(args.threads)
+    run_dir = args.run_dir or Path("runs") / "distributed" / f"{BASELINE}_{'vision' if args.vision else 'novision'}_s{args.seed}"
+    encoder = None
+    if args.vision:
+        from share_rl_algos.vision import load_encoder
+
+        encoder = load_encoder()
+    env = make_env(BASELINE, vision=args.vision, training=True, seed=args.seed, encoder=encoder)  # spaces only
+    factories = [functools.partial(make_env, BASELINE, vision=args.vision, training=True, seed=args.seed + 1 + i)
+                 for i in range(args.actors)]
+    options = dict(address=args.address, chunk_steps=args.chunk_steps, broadcast_period_s=args.broadcast_period,
+                   checkpoint_path=run_dir, checkpoint_every=args.checkpoint_every, seed=args.seed,
+                   name=f"sharerl-{run_dir.name}", verbose=1)
+    if args.resume and (run_dir / "model.zip").is_file():
+        trainer, _ = DistributedTrainer.from_checkpoint(RLPD, run_dir, env, factories, **options)
+        print(f"resumed {run_dir} at {trainer.model.num_timesteps} steps (policy v{trainer.policy_version})", flush=True)
+    else:
+        model = make_baseline(BASELINE, env, seed=args.seed, buffer_size=args.total_steps + 1000, learning_starts=100)
+        if args.demos:
+            print(f"{load_demos(model, args.vision, encoder, args.demos, Path('runs') / 'demos')} demo transitions",
+                  flush=True)
+        trainer = DistributedTrainer(model, factories, **options)
+    remaining = args.total_steps - trainer.model.num_timesteps
+    metrics = TaskMetricsCallback()
+    try:
+        if remaining > 0:
+            trainer.learn(remaining, callback=[metrics, Progress(trainer, metrics, args.log_every)],
+                          reset_num_timesteps=False, log_interval=None)
+        else:
+            print(f"nothing to do: {trainer.model.num_timesteps} >= --total-steps {args.total_steps}", flush=True)
+    finally:
+        trainer.close()
+    print(f"done: {trainer.model.num_timesteps} steps, checkpoint in {run_dir}, stats {trainer.stats()}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -54,10 +54,11 @@ def git_rev() -> str:
     return rev.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
-def write_results(name: str, records: list[dict], **extra) -> Path:
-    """Write ``benchmarks/results/<name>.json`` and return its path."""
-    RESULTS_DIR.mkdir(parents=True, exist_ok=True)
-    path = RESULTS_DIR / f"{name}.json"
+def write_results(name: str, records: list[dict], results_dir: Path | None = None, **extra) -> Path:
+    """Write ``<results_dir>/<name>.json`` (default ``benchmarks/results/``) and return its path."""
+    folder = Path(results_dir) if results_dir is not None else RESULTS_DIR
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.json"
     payload = {"machine": machine_info(), "versions": versions(), "git_rev": git_rev(), **extra, "records": records}
     path.write_text(json.dumps(payload, indent=2) + "\n")
     return path

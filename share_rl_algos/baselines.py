@@ -8,7 +8,7 @@
 | ``SHaRe-RL`` | AMP | RLPD (+ BC term) | yes | yes | sparse |
 | ``SHaRe-BC`` | AMP | ShareBC | yes | yes | - |
 
-``make_baseline(name, ...)`` returns ``(model, env)``; demos are loaded by the caller with
+``make_env(name, ...)`` builds the env, ``make_baseline(name, env, ...)`` the model; demos are loaded by the caller with
 :func:`share_rl_algos.common.demos.load_demonstrations` (encode images first when vision is on).
 """
 
@@ -35,15 +35,21 @@ BASELINES = {
 
 
 def make_env(name: str, vision: bool = True, connector: str = "handd", training: bool = True, seed: int = 0,
-             encoder=None, **env_kwargs: Any) -> gym.Env:
-    """The env a baseline trains on (interventions only while training)."""
+             encoder=None, interventions: bool | None = None, **env_kwargs: Any) -> gym.Env:
+    """The env a baseline trains on (interventions only while training).
+
+    :param interventions: override the baseline's default (ablations such as SHaRe-RL without
+        interventions); never applied when ``training`` is false.
+    """
     from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
 
     spec = _spec(name)
+    if interventions is None:
+        interventions = spec["interventions"]
     prefix = {"handd": "HanDD", "wide": "Wide", "twin_key": "TwinKey"}[connector]
     env = gym.make(f"share_rl_envs:ShareRL/{prefix}-{spec['env']}-v0", vision=vision, reward=spec["reward"],
                    **env_kwargs)
-    if training and spec["interventions"]:
+    if training and interventions:
         env = InterventionWrapper(env, ScriptedOperator("corrective", seed=seed))
     if vision:
         env = EncodedImageWrapper(env, encoder)
@@ -69,6 +75,11 @@ def make_baseline(name: str, env: gym.Env, seed: int = 0, buffer_size: int = 20_
         return RLPD("MultiInputPolicy", env, seed=seed, buffer_size=buffer_size, policy_kwargs=policy_kwargs,
                     **demo_buffer, **kwargs)
     return ShareBC("MultiInputPolicy", env, seed=seed, buffer_size=buffer_size, policy_kwargs=policy_kwargs, **kwargs)
+
+
+def baseline_class(name: str) -> type:
+    """The algorithm class of baseline ``name`` (what :meth:`load` / checkpoint resume needs)."""
+    return {"sac": SAC, "ppo": PPO, "rlpd-hil-serl": RLPD, "rlpd": RLPD, "bc": ShareBC}[_spec(name)["algo"]]
 
 
 def _spec(name: str) -> dict:

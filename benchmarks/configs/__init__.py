@@ -1,0 +1,5 @@
+"""Typed experiment configs (one dataclass per experiment family, one entry per Table-1 row)."""
+
+from benchmarks.configs.table1 import PAPER_TABLE1, PROFILES, ROWS, Profile, RowConfig, get_profile, get_row
+
+__all__ = ["PAPER_TABLE1", "PROFILES", "ROWS", "Profile", "RowConfig", "get_profile", "get_row"]

@@ -1,0 +1,123 @@
+"""Table 1 of the paper as typed configs: one :class:`RowConfig` per row, budgets as :class:`Profile`.
+
+Rows follow the paper's Table 1 (structure / demos / interventions columns). ``learner`` names a
+builder in :data:`share_rl_algos.baselines.BASELINES`; rows without one are evaluated, not trained
+(``Human``: the scripted expert operator drives every step; ``Random``: uniform random actions).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A training budget, equal for every learner of a table.
+
+    :param name: profile name (``quick``, ``paper``, ``tiny``).
+    :param total_steps: env steps (10 Hz control steps) per run.
+    :param eval_every: env steps between deterministic evaluations without interventions.
+    :param eval_episodes: rollouts per evaluation during training.
+    :param final_eval_episodes: rollouts of the final evaluation (the table's numbers).
+    :param checkpoint_every: env steps between checkpoints (model + buffers + histories).
+    :param generalization_episodes: rollouts per unseen connector (SHaRe-RL rows only).
+    """
+
+    name: str
+    total_steps: int
+    eval_every: int
+    eval_episodes: int = 10
+    final_eval_episodes: int = 20
+    checkpoint_every: int = 1000
+    generalization_episodes: int = 20
+
+    def __post_init__(self) -> None:
+        for key in ("total_steps", "eval_every", "eval_episodes", "final_eval_episodes", "checkpoint_every"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"Profile.{key} must be >= 1, got {getattr(self, key)}")
+
+
+PROFILES: dict[str, Profile] = {
+    # Smoke reproduction: ~1 h for all rows x 2 seeds on 2 CPU cores.
+    "quick": Profile("quick", total_steps=3000, eval_every=1000),
+    # The issue's budget: 20k env steps = 33 min of robot time at 10 Hz (the paper used 3 h).
+    "paper": Profile("paper", total_steps=20_000, eval_every=2000),
+    # CI end-to-end check of the pipeline only (numbers are meaningless).
+    "tiny": Profile("tiny", total_steps=120, eval_every=60, eval_episodes=1, final_eval_episodes=1,
+                    checkpoint_every=60, generalization_episodes=1),
+}
+
+
+@dataclass(frozen=True)
+class RowConfig:
+    """One row of Table 1.
+
+    :param row: the row's name in ``table1.json``.
+    :param learner: baseline builder name, or ``None`` for the evaluated-only rows.
+    :param controller: ``"expert"`` / ``"random"`` for rows without a learner.
+    :param vision: wrist-camera features in the observation.
+    :param demos: offline demonstrations loaded into the demo buffer (0 = none).
+    :param interventions: the scripted corrective operator takes over during training.
+    :param algo_kwargs: extra keyword arguments of the algorithm.
+    :param description: one line for the Markdown table.
+    """
+
+    row: str
+    learner: str | None
+    controller: str | None = None
+    vision: bool = True
+    demos: int = 20
+    interventions: bool = True
+    algo_kwargs: dict = field(default_factory=dict)
+    description: str = ""
+
+    @property
+    def structured(self) -> bool:
+        """Whether the row uses the MP-Net (the AMP env) rather than 6-DoF end-to-end control."""
+        return self.learner not in ("SAC_dense", "HIL-SERL")
+
+    @property
+    def trains(self) -> bool:
+        return self.learner is not None
+
+
+_ROWS = (
+    RowConfig("SAC_dense", "SAC_dense", demos=0, interventions=False,
+              description="SB3 SAC, 6-DoF end-to-end, dense reward"),
+    RowConfig("HIL-SERL", "HIL-SERL", description="RLPD (HIL-SERL preset), 6-DoF, demos + interventions"),
+    RowConfig("SHaRe-BC", "SHaRe-BC", description="interactive BC (HG-DAgger style) on the MP-Net"),
+    RowConfig("SHaRe-RL", "SHaRe-RL", description="RLPD on the MP-Net, demos + interventions, vision"),
+    RowConfig("SHaRe-RL_PPO", "PPO", demos=0, interventions=False, description="SB3 PPO on the MP-Net"),
+    # The paper's no-demos row has neither demos nor interventions (Table 1, "Demos"/"Interventions" columns).
+    RowConfig("SHaRe-RL_no-demos", "SHaRe-RL", demos=0, interventions=False,
+              description="SHaRe-RL without demos and interventions"),
+    RowConfig("SHaRe-RL_no-interventions", "SHaRe-RL", interventions=False,
+              description="SHaRe-RL without interventions"),
+    RowConfig("SHaRe-RL_no-vision", "SHaRe-RL", vision=False, description="SHaRe-RL without the wrist camera"),
+    RowConfig("Human", None, controller="expert", demos=0, interventions=False,
+              description="scripted expert operator (SpaceMouse persona)"),
+    RowConfig("Random", None, controller="random", demos=0, interventions=False,
+              description="uniform random actions on the MP-Net"),
+)
+ROWS: dict[str, RowConfig] = {r.row: r for r in _ROWS}
+
+#: The paper's Table 1 (real robot, 3 h budget): row -> (success %, cycle time s).
+PAPER_TABLE1: dict[str, tuple[float, float]] = {
+    "SAC_dense": (5, 8.7), "HIL-SERL": (65, 7.4), "SHaRe-BC": (80, 7.4), "SHaRe-RL": (100, 3.5),
+    "SHaRe-RL_PPO": (5, 8.8), "SHaRe-RL_no-demos": (35, 7.9), "SHaRe-RL_no-interventions": (45, 7.5),
+    "SHaRe-RL_no-vision": (10, 8.8), "Human": (100, 4.5), "Random": (5, 8.9),
+}
+
+
+def get_row(name: str) -> RowConfig:
+    try:
+        return ROWS[name]
+    except KeyError:
+        raise ValueError(f"unknown Table-1 row {name!r}; valid: {list(ROWS)}") from None
+
+
+def get_profile(name: str) -> Profile:
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ValueError(f"unknown profile {name!r}; valid: {list(PROFILES)}") from None

@@ -1,0 +1,198 @@
+"""Reproduce the paper's Table 1 and figures in simulation: run every row x seed, then collect.
+
+    python -m benchmarks.table1 --profile quick            # all 10 rows x 2 seeds, ~1 h on 2 cores
+    python -m benchmarks.table1 --profile paper            # the full budget (resumable: rerun to continue)
+    python -m benchmarks.table1 --profile quick --collect  # only rebuild tables/figures from finished runs
+
+Each (row, seed) runs as its own ``python -m benchmarks.train ... --resume`` process (log in its
+run folder, ``train.log``); ``--jobs`` of them at a time share the machine's cores. Finished runs
+(``result.json``) are skipped, killed ones continue from their checkpoint. Collecting writes
+``benchmarks/results/table1.json`` (one record per row, seed and profile; other profiles' records
+are kept), ``table1.md`` (ours next to the paper's), ``generalization.json`` and the figures
+``table1_curves_<profile>.png``, ``occupancy_<profile>.png``, ``forces_<profile>.png``,
+``generalization_<profile>.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks._results import RESULTS_DIR, write_results
+from benchmarks.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, get_row
+from benchmarks.train import ROOT, RUN_ROOT, run_dir
+
+DEFAULT_SEEDS = (0, 1)
+#: Fields of a run's result.json that go into table1.json (the bulky occupancy and trace stay in runs/).
+RECORD_FIELDS = ("row", "seed", "profile", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
+                 "wall_time_s", "final_intervention_rate", "steps_to_95", "wall_time_to_95_s", "peak_rss_mb",
+                 "episodes", "threads", "jobs", "curve")
+
+
+# ---------------------------------------------------------------------------- running
+
+def pending(rows: list[str], seeds: list[int], profile: str, root: Path) -> list[tuple[str, int]]:
+    return [(r, s) for r in rows for s in seeds if not (run_dir(r, s, profile, root) / "result.json").is_file()]
+
+
+def run_all(rows: list[str], seeds: list[int], profile: str, jobs: int, root: Path = RUN_ROOT) -> list[str]:
+    """Run every unfinished (row, seed) with ``jobs`` processes at a time; returns failed runs."""
+    todo = pending(rows, seeds, profile, root)
+    threads = max(1, (os.cpu_count() or 2) // jobs)
+    print(f"table1 [{profile}]: {len(todo)} runs to do, {jobs} at a time, {threads} torch thread(s) each", flush=True)
+    running: list[tuple[subprocess.Popen, str, int, float]] = []
+    failed: list[str] = []
+    env = dict(os.environ, SHARE_RL_TABLE1_JOBS=str(jobs))
+    while todo or running:
+        while todo and len(running) < jobs:
+            row, seed = todo.pop(0)
+            folder = run_dir(row, seed, profile, root)
+            folder.mkdir(parents=True, exist_ok=True)
+            cmd = [sys.executable, "-m", "benchmarks.train", row, "--seed", str(seed), "--profile", profile,
+                   "--resume", "--threads", str(threads), "--run-root", str(root), "--no-progress-bar"]
+            log = open(folder / "train.log", "a")
+            running.append((subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env),
+                            row, seed, time.perf_counter()))
+            print(f"  started {row} s{seed} (log {folder / 'train.log'})", flush=True)
+        time.sleep(2)
+        for item in list(running):
+            proc, row, seed, start = item
+            if proc.poll() is None:
+                continue
+            running.remove(item)
+            status = "done" if proc.returncode == 0 else f"FAILED (exit {proc.returncode})"
+            print(f"  {status}: {row} s{seed} in {time.perf_counter() - start:.0f}s", flush=True)
+            if proc.returncode:
+                failed.append(f"{row} s{seed}")
+    return failed
+
+
+# ---------------------------------------------------------------------------- collecting
+
+def load_results(profile: str, root: Path = RUN_ROOT) -> list[dict]:
+    found = []
+    for path in sorted((Path(root) / profile).glob("*/s*/result.json")):
+        found.append(json.loads(path.read_text()))
+    return found
+
+
+def sem(values: list[float]) -> float:
+    v = np.asarray(values, dtype=float)
+    return float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0
+
+
+def summarize(results: list[dict]) -> dict[str, dict]:
+    """Row -> mean and s.e.m. over seeds of success (%), cycle time, env steps and wall time."""
+    table = {}
+    for row in ROWS:
+        runs = [r for r in results if r["row"] == row]
+        if not runs:
+            continue
+        succ = [100 * r["success_rate"] for r in runs]
+        cyc = [r["cycle_time_s"] for r in runs]
+        table[row] = {"seeds": sorted(r["seed"] for r in runs), "success": np.mean(succ), "success_sem": sem(succ),
+                      "cycle": np.mean(cyc), "cycle_sem": sem(cyc), "env_steps": int(np.mean([r["env_steps"] for r in runs])),
+                      "wall_min": np.mean([r["wall_time_s"] for r in runs]) / 60,
+                      "rss_mb": max((r.get("peak_rss_mb") or 0) for r in runs),
+                      "steps_to_95": [r.get("steps_to_95") for r in runs]}
+    return table
+
+
+def markdown(profile: str, table: dict[str, dict]) -> str:
+    prof = get_profile(profile)
+    tick = lambda b: "✓" if b else "✗"  # noqa: E731
+    lines = [f"## Profile `{profile}`: {prof.total_steps} env steps per learner, final evaluation "
+             f"{prof.final_eval_episodes} deterministic rollouts without interventions, mean ± s.e.m. over seeds",
+             "",
+             "| Method | Success [%] | Time [s] | Paper success [%] | Paper time [s] | Structure | Demos | "
+             "Interventions | Seeds | Env steps | Wall time / run [min] |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for row, t in table.items():
+        cfg = get_row(row)
+        paper = PAPER_TABLE1[row]
+        learned = cfg.trains
+        lines.append(
+            f"| {row} | {t['success']:.0f} ± {t['success_sem']:.0f} | {t['cycle']:.1f} ± {t['cycle_sem']:.1f} | "
+            f"{paper[0]:.0f} | {paper[1]:.1f} | {tick(cfg.structured) if learned else '-'} | "
+            f"{tick(cfg.demos) if learned else '-'} | {tick(cfg.interventions) if learned else '-'} | "
+            f"{','.join(map(str, t['seeds']))} | {t['env_steps']} | {t['wall_min']:.1f} |")
+    if "SHaRe-RL" in table:
+        t = table["SHaRe-RL"]
+        lines += ["", f"SHaRe-RL: env steps to the first evaluation at ≥ 95 % success per seed: "
+                      f"{t['steps_to_95']} (None = not reached); peak RSS {t['rss_mb']:.0f} MB."]
+    return "\n".join(lines) + "\n"
+
+
+def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_DIR) -> None:
+    path = results_dir / "table1.json"
+    old = json.loads(path.read_text())["records"] if path.is_file() else []
+    records = [r for r in old if r.get("profile") != profile]
+    records += [{k: r.get(k) for k in RECORD_FIELDS} for r in results]
+    write_results("table1", records, results_dir)
+    sections = {}
+    for p in PROFILES:
+        rs = [r for r in records if r.get("profile") == p]
+        if rs:
+            sections[p] = markdown(p, summarize(rs))
+    header = ("# Table 1 in simulation\n\nRegenerate with `python -m benchmarks.table1 --profile <profile>`. "
+              "Paper columns: the SHaRe-RL paper's Table 1 (real robot, 3 h budget). Time: cycle time from the "
+              "start of the rollout, approach included, until success or the timeout (paper definition).\n\n")
+    (results_dir / "table1.md").write_text(header + "\n".join(sections.values()))
+
+    gen_path = results_dir / "generalization.json"
+    gen_old = json.loads(gen_path.read_text())["records"] if gen_path.is_file() else []
+    gen = [g for g in gen_old if g.get("profile") != profile]
+    for r in results:
+        if r["row"] == "SHaRe-RL":
+            gen.append({"connector": "handd", "seed": r["seed"], "profile": profile, "success_rate": r["success_rate"],
+                        "cycle_time_s": r["cycle_time_s"], "episodes": r["episodes"], "trained_on": "handd"})
+            gen += [{**{k: g[k] for k in ("connector", "success_rate", "cycle_time_s", "episodes")},
+                     "seed": r["seed"], "profile": profile, "trained_on": "handd"} for g in r.get("generalization", [])]
+    if gen:
+        write_results("generalization", gen, results_dir)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description="Run and collect the paper's Table 1 (see module docstring)")
+    parser.add_argument("--profile", default="quick", help=f"one of {list(PROFILES)}")
+    parser.add_argument("--rows", nargs="+", default=list(ROWS), help="subset of rows")
+    parser.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS))
+    parser.add_argument("--jobs", type=int, default=2, help="runs at a time (each gets cores/jobs torch threads)")
+    parser.add_argument("--collect", action="store_true", help="do not train: only collect finished runs")
+    parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
+    parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
+    parser.add_argument("--no-figures", action="store_true")
+    args = parser.parse_args(argv)
+    try:
+        get_profile(args.profile)
+        for row in args.rows:
+            get_row(row)
+    except ValueError as exc:
+        parser.error(str(exc))
+    if args.jobs < 1:
+        parser.error(f"--jobs must be >= 1, got {args.jobs}")
+    failed = [] if args.collect else run_all(args.rows, args.seeds, args.profile, args.jobs, args.run_root)
+    results = load_results(args.profile, args.run_root)
+    if not results:
+        parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
+    write_table(args.profile, results, args.results_dir)
+    if not args.no_figures:
+        from benchmarks.table1_figures import make_figures
+
+        for path in make_figures(args.profile, results, args.results_dir):
+            print("wrote", path)
+    print("wrote", args.results_dir / "table1.json", args.results_dir / "table1.md")
+    if failed:
+        print(f"table1: {len(failed)} run(s) failed: {failed} (see their train.log; rerun to resume)", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,322 @@
+"""Train (or evaluate) one Table-1 row for one seed: ``python -m benchmarks.train <row> --seed S``.
+
+    python -m benchmarks.train SHaRe-RL --seed 0 --profile quick          # ~5 min on 2 cores
+    python -m benchmarks.train SHaRe-RL --seed 0 --profile paper --resume # continue a killed run
+    python -m benchmarks.train --list                                     # rows and profiles
+
+Everything a run produces lies in ``runs/table1/<profile>/<row>/s<seed>/``: ``model.zip`` +
+``buffer.pkl`` + ``state.json`` (checkpoint: a killed run continues where it stopped with
+``--resume``), ``progress.csv`` and TensorBoard events (when ``tensorboard`` is installed), and
+``result.json`` once the final evaluation is done (what ``benchmarks.table1`` collects).
+
+Evaluations are deterministic, without interventions, on seeds no training episode uses. Cycle
+time follows the paper: from the start of the rollout (approach included) until success, or the
+timeout for failed rollouts (``cycle_time_s``); ``cycle_time_success_s`` averages successes only.
+The intervention rate is the fraction of training steps the operator drove since the last
+evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Callable
+
+import share_rl_envs  # noqa: F401  (headless GL first)
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import configure
+
+from benchmarks.configs import PROFILES, ROWS, Profile, RowConfig, get_profile, get_row
+from share_rl_algos.baselines import BASELINES, baseline_class, make_baseline, make_env
+from share_rl_algos.common.callbacks import CheckpointCallback, TaskMetricsCallback, save_checkpoint
+from share_rl_algos.common.callbacks import resume as resume_checkpoint
+from share_rl_algos.vision import load_encoder
+from share_rl_algos.vision.features import encode_observations
+from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
+from share_rl_envs.hil.datasets import load_transitions
+from share_rl_envs.hil.generate import dataset_id_for, generate
+
+ROOT = Path(__file__).resolve().parents[1]
+RUN_ROOT = ROOT / "runs" / "table1"
+GENERALIZATION_CONNECTORS = ("wide", "twin_key")
+
+Policy = Callable[[dict], np.ndarray]
+
+
+def run_dir(row: str, seed: int, profile: str, root: Path = RUN_ROOT) -> Path:
+    return Path(root) / profile / row / f"s{seed}"
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process so far (buffers included), MB."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+# ---------------------------------------------------------------------------- evaluation
+
+def model_policy(model: BaseAlgorithm) -> Policy:
+    return lambda obs: model.predict(obs, deterministic=True)[0]
+
+
+def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trace: bool = False) -> dict:
+    """Roll ``policy`` out ``episodes`` times on seeds disjoint from training; success and cycle times.
+
+    :param record_trace: also return the first rollout's per-step TCP pose and max |wrench|.
+    """
+    successes, cycles, trace = [], [], []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=10_000 + seed * 1000 + k)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            done = terminated or truncated
+            if record_trace and k == 0:
+                pose = env.unwrapped.sim.tcp_pose6()
+                trace.append({"t": round(info["cycle_time"], 3), "x_mm": round(pose[0] * 1e3, 3),
+                              "z_mm": round(pose[2] * 1e3, 3), "primitive": info["primitive"],
+                              "max_abs_wrench": [round(float(w), 3) for w in info["max_abs_wrench"]],
+                              "active_limits": [round(float(w), 3) for w in info["active_limits"]]})
+        successes.append(bool(info["is_success"]))
+        cycles.append(float(info["cycle_time"]))
+    s, c = np.array(successes), np.array(cycles)
+    result = {"success_rate": float(s.mean()), "cycle_time_s": float(c.mean()),
+              "cycle_time_success_s": float(c[s].mean()) if s.any() else None, "episodes": int(episodes)}
+    if record_trace:
+        result["trace"] = trace
+    return result
+
+
+def controller_policy(name: str, env: gym.Env, seed: int) -> tuple[Policy, gym.Env]:
+    """The evaluated-only rows: ``expert`` (scripted operator drives every step) or ``random``."""
+    if name == "expert":
+        driven = InterventionWrapper(env, ScriptedOperator("expert", seed=seed))
+        zeros = np.zeros(env.action_space.shape, dtype=np.float32)
+        return (lambda obs: zeros), driven
+    if name == "random":
+        env.action_space.seed(seed)
+        return (lambda obs: env.action_space.sample()), env
+    raise ValueError(f"unknown controller {name!r}; valid: 'expert', 'random'")
+
+
+# ---------------------------------------------------------------------------- callbacks
+
+class PeriodicEval(BaseCallback):
+    """Every ``every`` env steps: deterministic evaluation + training-side rates, appended to ``history``.
+
+    Logged as ``eval/success_rate``, ``eval/cycle_time_s`` (TensorBoard/CSV) next to the training
+    episodes' ``rollout/*`` keys of :class:`TaskMetricsCallback`.
+    """
+
+    def __init__(self, name: str, eval_env: gym.Env, every: int, episodes: int, seed: int,
+                 metrics: TaskMetricsCallback, history: list, wall_offset: float) -> None:
+        super().__init__()
+        self.name, self.eval_env, self.every, self.episodes, self.seed = name, eval_env, every, episodes, seed
+        self.metrics, self.history = metrics, history
+        self.start = time.perf_counter() - wall_offset
+        self.interventions = self.steps = 0
+
+    def wall_time(self) -> float:
+        return time.perf_counter() - self.start
+
+    def _on_step(self) -> bool:
+        for info in self.locals["infos"]:
+            self.interventions += int(bool(info.get("intervention", False)))
+            self.steps += 1
+        n = self.num_timesteps
+        if n % self.every:
+            return True
+        result = evaluate(model_policy(self.model), self.eval_env, self.episodes, self.seed)
+        recent = [e for e in self.metrics.episodes if e["env_steps"] > n - self.every]
+        result.update(env_steps=int(n), wall_time_s=self.wall_time(),
+                      intervention_rate=self.interventions / max(1, self.steps),
+                      train_success_rate=float(np.mean([e["success"] for e in recent])) if recent else None,
+                      train_episodes=len(recent), peak_rss_mb=peak_rss_mb())
+        self.history.append(result)
+        self.interventions = self.steps = 0
+        self.logger.record("eval/success_rate", result["success_rate"])
+        self.logger.record("eval/cycle_time_s", result["cycle_time_s"])
+        self.logger.record("rollout/intervention_rate_steps", result["intervention_rate"])
+        print(f"[{self.name}] {n} steps  eval success {result['success_rate']:.2f}  cycle {result['cycle_time_s']:.1f}s  "
+              f"train success {result['train_success_rate']}  interventions {result['intervention_rate']:.2f}  "
+              f"wall {result['wall_time_s']:.0f}s  rss {result['peak_rss_mb']:.0f} MB", flush=True)
+        return True
+
+
+class OccupancyCallback(BaseCallback):
+    """TCP (x, z) in mm of every autonomous (not intervened) training step, for the occupancy figure."""
+
+    def __init__(self, points: list) -> None:
+        super().__init__()
+        self.points = points
+
+    def _on_step(self) -> bool:
+        envs = getattr(self.training_env, "envs", [])
+        for env, info in zip(envs, self.locals["infos"]):
+            if not info.get("intervention", False):
+                x, _, z = env.unwrapped.sim.tcp_pose6()[:3]
+                self.points.append((round(float(x) * 1e3, 2), round(float(z) * 1e3, 2)))
+        return True
+
+
+# ---------------------------------------------------------------------------- building a run
+
+def load_demos(model: BaseAlgorithm, env_id: str, n: int, vision: bool, encoder) -> int:
+    """Put ``n`` scripted-expert demonstrations of ``env_id`` into ``model``'s demo buffer (generated
+    once under ``runs/``, ~10 s); returns the number of transitions loaded."""
+    name = env_id.split("/")[-1]
+    root = ROOT / "runs" / ("demos" if name == "HanDD-AMP-v0" else f"demos_{name}")
+    dataset = dataset_id_for(env_id)
+    if not (root / dataset).exists():
+        generate(root, env_id, demos=n, examples=20, seed=0)
+    data = load_transitions(dataset, root)
+    keep = lambda obs: {k: v for k, v in obs.items() if vision or k != "image"}  # noqa: E731
+    model.replay_buffer.add_demo_transitions(encode_observations(keep(data.observations), encoder),
+                                             encode_observations(keep(data.next_observations), encoder),
+                                             data.actions, data.rewards, data.terminations, data.truncations)
+    return len(data.actions)
+
+
+def algo_kwargs(cfg: RowConfig, profile: Profile) -> dict:
+    if cfg.learner == "PPO":
+        kwargs = {"n_steps": 512, "batch_size": 64}
+    else:
+        kwargs = {"learning_starts": 100, "buffer_size": profile.total_steps + 1000}
+    return {**kwargs, **cfg.algo_kwargs}
+
+
+def _configure_logger(model: BaseAlgorithm, folder: Path) -> None:
+    formats = ["csv"]
+    try:
+        import tensorboard  # noqa: F401
+
+        formats.append("tensorboard")
+    except ImportError:
+        print("tensorboard not installed: CSV logs only (pip install -e '.[bench]')", flush=True)
+    model.set_logger(configure(str(folder), formats))
+
+
+def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: bool, progress_bar: bool) -> dict:
+    encoder = load_encoder() if cfg.vision else None
+    env = make_env(cfg.learner, vision=cfg.vision, training=True, seed=seed, encoder=encoder,
+                   interventions=cfg.interventions)
+    eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder)
+    state: dict = {}
+    if resume and (folder / "model.zip").is_file():
+        model, state = resume_checkpoint(baseline_class(cfg.learner), folder, env)
+        print(f"[{cfg.row} s{seed}] resumed at {model.num_timesteps} env steps", flush=True)
+    else:
+        model = make_baseline(cfg.learner, env, seed=seed, **algo_kwargs(cfg, profile))
+        if cfg.demos:
+            if not BASELINES[cfg.learner]["demos"]:
+                raise ValueError(f"row {cfg.row}: learner {cfg.learner} takes no demos (set demos=0)")
+            env_id = env.unwrapped.spec.id.split(":")[-1]
+            state["demo_transitions"] = load_demos(model, env_id, cfg.demos, cfg.vision, encoder)
+    _configure_logger(model, folder)
+    history: list = state.get("history", [])
+    occupancy: list = [tuple(p) for p in state.get("occupancy", [])]
+    metrics = TaskMetricsCallback()
+    evaluator = PeriodicEval(f"{cfg.row} s{seed}", eval_env, profile.eval_every, profile.eval_episodes, seed,
+                             metrics, history, state.get("wall_time_s", 0.0))
+
+    def extra_state() -> dict:
+        return {"history": history, "occupancy": occupancy, "wall_time_s": evaluator.wall_time(),
+                "demo_transitions": state.get("demo_transitions", 0)}
+
+    callbacks = [metrics, evaluator, OccupancyCallback(occupancy),
+                 CheckpointCallback(profile.checkpoint_every, folder, extra_state=extra_state)]
+    remaining = profile.total_steps - model.num_timesteps
+    if remaining > 0:
+        model.learn(remaining, callback=callbacks, reset_num_timesteps=False, progress_bar=progress_bar)
+    wall = evaluator.wall_time()
+    save_checkpoint(model, folder, {**extra_state(), "wall_time_s": wall})
+
+    final = evaluate(model_policy(model), eval_env, profile.final_eval_episodes, seed, record_trace=True)
+    result = {"env_steps": int(model.num_timesteps), "wall_time_s": wall, "curve": history,
+              "occupancy": occupancy, "peak_rss_mb": peak_rss_mb(),
+              "final_intervention_rate": history[-1]["intervention_rate"] if history else None,
+              **_time_to(history, 0.95), **final}
+    if cfg.row == "SHaRe-RL" and profile.generalization_episodes:
+        result["generalization"] = []
+        for connector in GENERALIZATION_CONNECTORS:
+            other = make_env(cfg.learner, vision=cfg.vision, connector=connector, training=False, seed=seed,
+                             encoder=encoder)
+            g = evaluate(model_policy(model), other, profile.generalization_episodes, seed)
+            result["generalization"].append({"connector": connector, **g})
+    return result
+
+
+def _time_to(history: list[dict], level: float) -> dict:
+    for h in history:
+        if h["success_rate"] >= level:
+            return {"steps_to_95": h["env_steps"], "wall_time_to_95_s": h["wall_time_s"]}
+    return {"steps_to_95": None, "wall_time_to_95_s": None}
+
+
+def evaluate_controller(cfg: RowConfig, seed: int, profile: Profile) -> dict:
+    start = time.perf_counter()
+    env = make_env("SHaRe-RL", vision=False, training=False, seed=seed)
+    policy, env = controller_policy(cfg.controller, env, seed)
+    result = evaluate(policy, env, profile.final_eval_episodes, seed, record_trace=True)
+    return {"env_steps": 0, "wall_time_s": time.perf_counter() - start, **result}
+
+
+def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, root: Path = RUN_ROOT,
+        threads: int = 2, progress_bar: bool = False) -> dict:
+    """Train/evaluate one (row, seed) and write ``result.json`` in its run folder; returns the result."""
+    cfg, prof = get_row(row), get_profile(profile)
+    th.set_num_threads(threads)
+    folder = run_dir(row, seed, profile, root)
+    folder.mkdir(parents=True, exist_ok=True)
+    if not resume and (folder / "model.zip").is_file():
+        raise FileExistsError(f"{folder} already holds a run; pass --resume to continue it, or delete the folder "
+                              "to start over")
+    result = train(cfg, seed, prof, folder, resume, progress_bar) if cfg.trains else evaluate_controller(cfg, seed, prof)
+    # runs sharing the machine (benchmarks.table1 --jobs) make each other's wall time longer
+    jobs = int(os.environ.get("SHARE_RL_TABLE1_JOBS", "1"))
+    record = {"row": row, "seed": seed, "profile": profile, "threads": threads, "jobs": jobs, "config": asdict(cfg),
+              "profile_config": asdict(prof), **result}
+    tmp = folder / "result.json.tmp"
+    tmp.write_text(json.dumps(record) + "\n")
+    os.replace(tmp, folder / "result.json")
+    print(f"[{row} s{seed}] success {record['success_rate']:.2f}  cycle {record['cycle_time_s']:.2f}s  "
+          f"wall {record['wall_time_s']:.0f}s -> {folder / 'result.json'}", flush=True)
+    return record
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description="Train or evaluate one Table-1 row (see module docstring)")
+    parser.add_argument("row", nargs="?", help=f"one of {list(ROWS)}")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--profile", default="quick", help=f"one of {list(PROFILES)}")
+    parser.add_argument("--resume", action="store_true", help="continue from the run folder's checkpoint")
+    parser.add_argument("--threads", type=int, default=2, help="torch threads")
+    parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
+    parser.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=sys.stdout.isatty())
+    parser.add_argument("--list", action="store_true", help="print rows and profiles, then exit")
+    args = parser.parse_args(argv)
+    if args.list or not args.row:
+        for cfg in ROWS.values():
+            print(f"{cfg.row:28s} {cfg.description}")
+        for p in PROFILES.values():
+            print(f"profile {p.name}: {p.total_steps} env steps, eval every {p.eval_every}")
+        if not args.list:
+            parser.error("a row is required")
+        return
+    try:
+        run(args.row, args.seed, args.profile, args.resume, args.run_root, args.threads, args.progress_bar)
+    except (ValueError, FileExistsError) as exc:
+        parser.error(str(exc))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,79 @@
+"""The Table-1 pipeline: configs match the paper's table, and the whole run/collect path works on a tiny budget."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from benchmarks import table1, train
+from benchmarks.configs import PAPER_TABLE1, PROFILES, ROWS, Profile, get_row
+
+# The paper's Table 1 columns (Structure, Demos, Interventions) for the learned rows.
+PAPER_COLUMNS = {
+    "SAC_dense": (False, False, False), "HIL-SERL": (False, True, True), "SHaRe-BC": (True, True, True),
+    "SHaRe-RL": (True, True, True), "SHaRe-RL_PPO": (True, False, False), "SHaRe-RL_no-demos": (True, False, False),
+    "SHaRe-RL_no-interventions": (True, True, False), "SHaRe-RL_no-vision": (True, True, True),
+}
+
+
+def test_rows_are_the_papers_rows():
+    assert list(ROWS) == list(PAPER_TABLE1)
+    assert len(ROWS) == 10
+
+
+@pytest.mark.parametrize("row", list(PAPER_COLUMNS))
+def test_row_columns_match_the_paper(row):
+    cfg = get_row(row)
+    assert (cfg.structured, bool(cfg.demos), cfg.interventions) == PAPER_COLUMNS[row]
+    assert cfg.vision == (row != "SHaRe-RL_no-vision")
+
+
+def test_unknown_row_and_bad_profile_are_named():
+    with pytest.raises(ValueError, match="unknown Table-1 row 'SHaRe'.*SHaRe-RL"):
+        get_row("SHaRe")
+    with pytest.raises(ValueError, match="total_steps must be >= 1"):
+        Profile("bad", total_steps=0, eval_every=10)
+    with pytest.raises(SystemExit):
+        train.main(["NoSuchRow", "--profile", "tiny"])
+
+
+def test_paper_budget_is_the_issues_budget():
+    assert PROFILES["paper"].total_steps == 20_000
+    assert PROFILES["paper"].final_eval_episodes == 20
+
+
+def test_a_finished_run_resumes_without_retraining_and_refuses_to_overwrite(tmp_path):
+    first = train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1)
+    assert first["env_steps"] == PROFILES["tiny"].total_steps
+    assert [h["env_steps"] for h in first["curve"]] == [60, 120]
+    with pytest.raises(FileExistsError, match="--resume"):
+        train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1)
+    again = train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1, resume=True)
+    assert again["env_steps"] == first["env_steps"]
+    assert again["curve"] == first["curve"]  # history restored from the checkpoint, no step trained twice
+    assert again["wall_time_s"] >= first["wall_time_s"] - 1e-6
+
+
+def test_tiny_table1_end_to_end(tmp_path):
+    """Every row trains/evaluates and the collector writes the table, the generalization file and figures."""
+    out = tmp_path / "results"
+    table1.main(["--profile", "tiny", "--seeds", "0", "--jobs", "1", "--run-root", str(tmp_path / "runs"),
+                 "--results-dir", str(out)])
+    records = json.loads((out / "table1.json").read_text())["records"]
+    assert sorted(r["row"] for r in records) == sorted(ROWS)
+    for r in records:
+        assert r["profile"] == "tiny" and r["seed"] == 0
+        assert 0.0 <= r["success_rate"] <= 1.0
+        assert r["cycle_time_s"] > 0 and r["wall_time_s"] >= 0
+        assert r["env_steps"] >= (PROFILES["tiny"].total_steps if ROWS[r["row"]].trains else 0)
+    md = (out / "table1.md").read_text()
+    assert all(f"| {row} |" in md for row in ROWS)
+    gen = json.loads((out / "generalization.json").read_text())["records"]
+    assert {g["connector"] for g in gen} == {"handd", "wide", "twin_key"}
+    for name in ("table1_curves_tiny", "occupancy_tiny", "forces_tiny", "generalization_tiny"):
+        assert (out / f"{name}.png").stat().st_size > 10_000
+    # collecting again without training reproduces the same records
+    table1.main(["--profile", "tiny", "--collect", "--run-root", str(tmp_path / "runs"), "--results-dir", str(out),
+                 "--no-figures"])
+    assert json.loads((out / "table1.json").read_text())["records"] == records

@@ -72,7 +72,8 @@ class RLPD(InterventionMixin, SAC):
         policy_kwargs.setdefault("n_critics", self.n_critics)
         kwargs.setdefault("target_update_interval", 1)
         super().__init__(policy, env, policy_kwargs=policy_kwargs, target_entropy=target_entropy, **kwargs)
-        if target_entropy == "auto":  # -|A|/2 (RLPD, the authors' code) instead of SAC's -|A|
+        # -|A|/2 (RLPD, the authors' code) instead of SAC's -|A|; load() without an env restores the saved value
+        if target_entropy == "auto" and getattr(self, "action_space", None) is not None:
             self.target_entropy = float(-np.prod(self.action_space.shape) / 2)
 
     def _temperature(self, log_prob: th.Tensor) -> tuple[th.Tensor, float | None]:

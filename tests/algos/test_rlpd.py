@@ -86,6 +86,19 @@ def test_save_load_continue_with_buffers(tmp_path) -> None:
     assert loaded.num_timesteps == 150 and loaded.replay_buffer.online_size == 150
 
 
+def test_load_without_env_predicts_like_the_saved_model(tmp_path) -> None:
+    """Deployment: ``RLPD.load(path)`` with no env (SB3 restores the spaces) keeps RLPD's target entropy."""
+    env = gym.make("Pendulum-v1")
+    model = RLPD("MlpPolicy", env, buffer_size=100, learning_starts=10, seed=0)
+    model.learn(20)
+    model.save(tmp_path / "m")
+    loaded = RLPD.load(tmp_path / "m")
+    assert loaded.target_entropy == model.target_entropy == -0.5
+    obs, _ = env.reset(seed=1)
+    np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0],
+                               rtol=1e-6)
+
+
 @pytest.mark.slow
 def test_rlpd_learns_pendulum_with_a_few_scripted_demos() -> None:
     """The plug-in story: RLPD on a stock Gymnasium env, seeded with energy-shaping demos."""

@@ -11,7 +11,8 @@ Everything a run produces lies in ``runs/table1/<profile>/<row>/s<seed>/``: ``mo
 
 Evaluations are deterministic, without interventions, on seeds no training episode uses. Cycle
 time follows the paper: from the start of the rollout (approach included) until success, or the
-timeout for failed rollouts (``cycle_time_s``); ``cycle_time_success_s`` averages successes only.
+timeout for failed rollouts, also those that ended early (``cycle_time_s``);
+``cycle_time_success_s`` averages successes only.
 The intervention rate is the fraction of training steps the operator drove since the last
 evaluation.
 """
@@ -71,11 +72,16 @@ def model_policy(model: BaseAlgorithm) -> Policy:
 def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trace: bool = False) -> dict:
     """Roll ``policy`` out ``episodes`` times on seeds disjoint from training; success and cycle times.
 
-    :param record_trace: also return the first rollout's per-step TCP pose and max |wrench|.
+    :param record_trace: also return per-episode outcomes and the first rollout's per-step TCP pose and
+        max |wrench|.
     """
     successes, cycles, trace = [], [], []
     for k in range(episodes):
-        obs, _ = env.reset(seed=10_000 + seed * 1000 + k)
+        obs, info = env.reset(seed=10_000 + seed * 1000 + k)
+        u = env.unwrapped
+        # a failed rollout counts as timed out (the paper's definition), also when it ended early
+        # (left the workspace): otherwise failing fast would look like inserting fast
+        timeout = float(info["cycle_time"]) + u.max_episode_steps * u.sim.config.ctrl_dt
         done = False
         while not done:
             obs, _, terminated, truncated, info = env.step(policy(obs))
@@ -87,12 +93,12 @@ def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trac
                               "max_abs_wrench": [round(float(w), 3) for w in info["max_abs_wrench"]],
                               "active_limits": [round(float(w), 3) for w in info["active_limits"]]})
         successes.append(bool(info["is_success"]))
-        cycles.append(float(info["cycle_time"]))
+        cycles.append(float(info["cycle_time"]) if info["is_success"] else max(timeout, float(info["cycle_time"])))
     s, c = np.array(successes), np.array(cycles)
     result = {"success_rate": float(s.mean()), "cycle_time_s": float(c.mean()),
               "cycle_time_success_s": float(c[s].mean()) if s.any() else None, "episodes": int(episodes)}
     if record_trace:
-        result["trace"] = trace
+        result.update(trace=trace, episode_success=successes, episode_cycle_time_s=cycles)
     return result
 
 
@@ -240,11 +246,16 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     wall = evaluator.wall_time()
     save_checkpoint(model, folder, {**extra_state(), "wall_time_s": wall})
 
-    final = evaluate(model_policy(model), eval_env, profile.final_eval_episodes, seed, record_trace=True)
-    result = {"env_steps": int(model.num_timesteps), "wall_time_s": wall, "curve": history,
-              "occupancy": occupancy, "peak_rss_mb": peak_rss_mb(),
-              "final_intervention_rate": history[-1]["intervention_rate"] if history else None,
-              **_time_to(history, 0.95), **final}
+    return {"env_steps": int(model.num_timesteps), "wall_time_s": wall, "curve": history,
+            "occupancy": occupancy, "peak_rss_mb": peak_rss_mb(),
+            "final_intervention_rate": history[-1]["intervention_rate"] if history else None,
+            **_time_to(history, 0.95), **final_evaluation(cfg, model, seed, profile, encoder, eval_env)}
+
+
+def final_evaluation(cfg: RowConfig, model: BaseAlgorithm, seed: int, profile: Profile, encoder,
+                     eval_env: gym.Env) -> dict:
+    """The table's numbers: ``final_eval_episodes`` rollouts; for SHaRe-RL also the unseen connectors."""
+    result = evaluate(model_policy(model), eval_env, profile.final_eval_episodes, seed, record_trace=True)
     if cfg.row == "SHaRe-RL" and profile.generalization_episodes:
         result["generalization"] = []
         for connector in GENERALIZATION_CONNECTORS:
@@ -253,6 +264,23 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
             g = evaluate(model_policy(model), other, profile.generalization_episodes, seed)
             result["generalization"].append({"connector": connector, **g})
     return result
+
+
+def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT) -> dict:
+    """Redo the final evaluation of a finished run from its saved model (after an evaluation fix)."""
+    cfg, prof = get_row(row), get_profile(profile)
+    folder = run_dir(row, seed, profile, root)
+    if not (folder / "result.json").is_file():
+        raise FileNotFoundError(f"{folder} holds no finished run (result.json) to re-evaluate")
+    record = json.loads((folder / "result.json").read_text())
+    if cfg.trains:
+        encoder = load_encoder() if cfg.vision else None
+        model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
+        eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder)
+        record.update(final_evaluation(cfg, model, seed, prof, encoder, eval_env))
+    else:
+        record.update({k: v for k, v in evaluate_controller(cfg, seed, prof).items() if k != "wall_time_s"})
+    return _write_result(folder, record)
 
 
 def _time_to(history: list[dict], level: float) -> dict:
@@ -285,11 +313,15 @@ def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, r
     jobs = int(os.environ.get("SHARE_RL_TABLE1_JOBS", "1"))
     record = {"row": row, "seed": seed, "profile": profile, "threads": threads, "jobs": jobs, "config": asdict(cfg),
               "profile_config": asdict(prof), **result}
+    return _write_result(folder, record)
+
+
+def _write_result(folder: Path, record: dict) -> dict:
     tmp = folder / "result.json.tmp"
     tmp.write_text(json.dumps(record) + "\n")
     os.replace(tmp, folder / "result.json")
-    print(f"[{row} s{seed}] success {record['success_rate']:.2f}  cycle {record['cycle_time_s']:.2f}s  "
-          f"wall {record['wall_time_s']:.0f}s -> {folder / 'result.json'}", flush=True)
+    print(f"[{record['row']} s{record['seed']}] success {record['success_rate']:.2f}  cycle "
+          f"{record['cycle_time_s']:.2f}s  wall {record['wall_time_s']:.0f}s -> {folder / 'result.json'}", flush=True)
     return record
 
 
@@ -302,6 +334,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--threads", type=int, default=2, help="torch threads")
     parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
     parser.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=sys.stdout.isatty())
+    parser.add_argument("--reevaluate", action="store_true",
+                        help="redo only the final evaluation of a finished run from its saved model")
     parser.add_argument("--list", action="store_true", help="print rows and profiles, then exit")
     args = parser.parse_args(argv)
     if args.list or not args.row:
@@ -313,8 +347,12 @@ def main(argv: list[str] | None = None) -> None:
             parser.error("a row is required")
         return
     try:
-        run(args.row, args.seed, args.profile, args.resume, args.run_root, args.threads, args.progress_bar)
-    except (ValueError, FileExistsError) as exc:
+        if args.reevaluate:
+            th.set_num_threads(args.threads)
+            reevaluate(args.row, args.seed, args.profile, args.run_root)
+        else:
+            run(args.row, args.seed, args.profile, args.resume, args.run_root, args.threads, args.progress_bar)
+    except (ValueError, FileExistsError, FileNotFoundError) as exc:
         parser.error(str(exc))
 
 

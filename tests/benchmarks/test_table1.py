@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from benchmarks import table1, train
@@ -53,6 +54,20 @@ def test_a_finished_run_resumes_without_retraining_and_refuses_to_overwrite(tmp_
     assert again["env_steps"] == first["env_steps"]
     assert again["curve"] == first["curve"]  # history restored from the checkpoint, no step trained twice
     assert again["wall_time_s"] >= first["wall_time_s"] - 1e-6
+    redone = train.reevaluate("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path)
+    assert redone["episode_success"] == first["episode_success"]  # deterministic policy, same eval seeds
+    assert redone["curve"] == first["curve"] and redone["wall_time_s"] == again["wall_time_s"]
+
+
+def test_failed_rollouts_count_as_timeouts():
+    """Paper: cycle time runs until success or the timeout; a rollout that fails early must not look fast."""
+    env = train.make_env("SHaRe-RL", vision=False, training=False)
+    away = lambda obs: np.array([1.0, 1.0, 0.0], dtype=np.float32)  # noqa: E731  (drives out of the workspace)
+    result = train.evaluate(away, env, episodes=2, seed=0, record_trace=True)
+    assert result["success_rate"] == 0.0
+    u = env.unwrapped
+    assert len(result["trace"]) < u.max_episode_steps  # it did end early
+    assert all(c >= u.max_episode_steps * u.sim.config.ctrl_dt for c in result["episode_cycle_time_s"])
 
 
 def test_tiny_table1_end_to_end(tmp_path):

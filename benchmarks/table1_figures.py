@@ -99,7 +99,7 @@ def forces(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Path |
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     ax1.plot(t, fz, label="max |F_z| per step")
     ax1.plot(t, fx, label="max |F_x| per step", alpha=0.7)
-    ax1.step(t, limit, where="post", ls="--", color="k", label="active F_z limit")
+    ax1.step(t, limit, where="post", ls="--", color="k", label="active F_z limit (on the commanded wrench)")
     ax1.set_ylabel("force [N]")
     ax1.legend(fontsize=8)
     ax2.plot(t, z, color="C2")
@@ -111,7 +111,9 @@ def forces(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Path |
             for ax in (ax1, ax2):
                 ax.axvline(t[i], color="0.7", lw=0.8)
             ax2.text(t[i], ax2.get_ylim()[1], prims[i], fontsize=7, rotation=90, va="top")
-    fig.suptitle(f"SHaRe-RL insertion (seed {runs[0]['seed']}, profile '{profile}'): forces stay within the limits")
+    fig.suptitle(f"SHaRe-RL final-evaluation rollout (seed {runs[0]['seed']}, profile '{profile}', "
+                 f"{'inserted' if runs[0]['episode_success'][0] else 'failed'}): measured contact force vs the "
+                 "limit on the commanded wrench")
     fig.tight_layout()
     return _save(fig, out / f"forces_{profile}.png")
 

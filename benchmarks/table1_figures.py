@@ -112,7 +112,7 @@ def forces(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Path |
                 ax.axvline(t[i], color="0.7", lw=0.8)
             ax2.text(t[i], ax2.get_ylim()[1], prims[i], fontsize=7, rotation=90, va="top")
     fig.suptitle(f"SHaRe-RL final-evaluation rollout (seed {runs[0]['seed']}, profile '{profile}', "
-                 f"{'inserted' if runs[0]['episode_success'][0] else 'failed'}): measured contact force vs the "
+                 f"{'inserted' if runs[0].get('episode_success', [False])[0] else 'failed'}): measured contact force vs the "
                  "limit on the commanded wrench")
     fig.tight_layout()
     return _save(fig, out / f"forces_{profile}.png")

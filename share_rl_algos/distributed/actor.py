@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import os
+import time
 import uuid
 import warnings
 from collections.abc import Callable, Sequence
@@ -105,6 +106,7 @@ class RolloutActor:
         self.session = 0
         self.env_steps = 0
         self.episodes = 0
+        self.busy_s = 0.0  # time spent stepping (collect), for utilisation figures
         self._episode = [0] * len(self.envs)
         self._t = [0] * len(self.envs)
         self._obs: list[Any] = [None] * len(self.envs)
@@ -145,6 +147,7 @@ class RolloutActor:
         """
         if self.session == 0:
             raise RuntimeError(f"actor {self.actor_index} is not connected to a learner (call connect first)")
+        start = time.perf_counter()
         cols: dict[str, list] = {k: [] for k in ("obs", "next_obs", "buffer_actions", "rewards", "dones", "infos",
                                                  "slot", "episode", "t", "policy_version")}
         for k in range(int(n_steps)):
@@ -173,13 +176,15 @@ class RolloutActor:
         chunk["buffer_actions"] = chunk["buffer_actions"].astype(np.float32, copy=False)
         chunk["rewards"] = chunk["rewards"].astype(np.float32)
         chunk.update(actor=self.actor_index, incarnation=self.incarnation)
+        self.busy_s += time.perf_counter() - start
         return chunk
 
     def stats(self) -> dict[str, Any]:
-        """Counters for logs: index, incarnation, pid, policy version, env steps, episodes, session."""
+        """Counters for logs: index, incarnation, pid, policy version, env steps, episodes, session, busy time."""
         return {"actor": self.actor_index, "incarnation": self.incarnation, "pid": os.getpid(),
                 "restarted": self.restarted, "policy_version": self.policy_version, "env_steps": self.env_steps,
-                "episodes": self.episodes, "session": self.session, "n_envs": len(self.envs)}
+                "episodes": self.episodes, "session": self.session, "n_envs": len(self.envs),
+                "busy_s": self.busy_s}
 
     def close(self) -> None:
         for env in self.envs:

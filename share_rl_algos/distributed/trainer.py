@@ -193,11 +193,24 @@ class DistributedTrainer:
             raise
         self._started = True
 
-    def close(self, kill_actors: bool = True) -> None:
-        """Stop (by default) the actors; with ``kill_actors=False`` they stay for a new learner to reconnect."""
-        if self._ray is not None and kill_actors:
+    def close(self, kill_actors: bool = True, timeout_s: float = 10.0) -> None:
+        """Stop (by default) the actors; with ``kill_actors=False`` they stay for a new learner to reconnect.
+
+        Waits (up to ``timeout_s``) until Ray has released the actor names, so that a new trainer
+        with the same ``name`` starts fresh actors instead of finding dying ones.
+        """
+        ray = self._ray
+        if ray is not None and kill_actors:
             for actor in self.actors:
-                self._ray.kill(actor, no_restart=True)
+                ray.kill(actor, no_restart=True)
+            deadline = time.monotonic() + timeout_s
+            for i in range(len(self.actors)):
+                while time.monotonic() < deadline:
+                    try:
+                        ray.get_actor(f"{self.name}-actor-{i}")
+                    except ValueError:  # the name is free
+                        break
+                    time.sleep(0.05)
         self._pending.clear()
         self.actors, self._started = [], False
 

@@ -79,12 +79,15 @@ class ScriptedOperator:
         needs yaw within 1 deg and the plug within ``handback_depth`` of AMP2's exit height).
     :param handback_depth: how far above AMP2's exit the operator hands back, m.
     :param cooldown_steps: steps after a correction before the operator may take over again.
+    :param yaw_tolerance: |c| error (rad) beyond which a plug jammed in contact counts as misaligned
+        even when it is centred (before 2026-12-13 only the lateral error counted, so a policy resting
+        centred but turned on the housing was never corrected).
     """
 
     def __init__(self, mode: str = "expert", persona: HumanPersona | None = None, seed: int | None = None,
                  drift_window: int = 5, drift_threshold: float = 3e-3, stuck_window: int = 15,
                  correction_steps: int = 60, cooldown_steps: int = 5, handback_tolerance: float = 0.5e-3,
-                 handback_depth: float = 2e-3) -> None:
+                 handback_depth: float = 2e-3, yaw_tolerance: float = np.radians(0.5)) -> None:
         if mode not in MODES:
             raise ValueError(f"unknown operator mode {mode!r}; valid: {MODES}")
         self.mode = mode
@@ -94,6 +97,7 @@ class ScriptedOperator:
         self.cooldown_steps = int(cooldown_steps)
         self.handback_tolerance = float(handback_tolerance)
         self.handback_depth = float(handback_depth)
+        self.yaw_tolerance = float(yaw_tolerance)
         self._rng = np.random.default_rng(seed)
         self.reset(None)
 
@@ -106,15 +110,17 @@ class ScriptedOperator:
         self._axis: int | None = None
         self._errors: deque = deque(maxlen=max(self.drift_window, self.stuck_window) + 1)
         self._depths: deque = deque(maxlen=self.stuck_window + 1)
+        self._yaws: deque = deque(maxlen=self.stuck_window + 1)
 
     # ------------------------------------------------------------------ when to take over
 
     def _off_track(self, env) -> bool:
         sim = env.unwrapped.sim
-        x, y, z = sim.tcp_pose6()[:3]
+        x, y, z, _, _, c = sim.tcp_pose6()
         lateral = float(np.hypot(x, y))
         self._errors.append(lateral)
         self._depths.append(float(z))
+        self._yaws.append(abs(float(c)))
         if self._cooldown > 0:
             self._cooldown -= 1
             return False
@@ -128,9 +134,13 @@ class ScriptedOperator:
         in_contact = sim.contact_wrench()[2] > 0.5
         # jammed: in contact, misaligned, and neither going down nor closing in laterally (sliding
         # over the housing towards the slot is progress, not a jam)
-        stuck = (len(depths) > self.stuck_window and in_contact and lateral > 0.3e-3
-                 and depths[-1 - self.stuck_window] - depths[-1] < 0.2e-3
-                 and errors[-1 - self.stuck_window] - errors[-1] < 0.5e-3)
+        # Misaligned counts the yaw too: a plug centred on the slot but turned by more than the
+        # slot admits (~2 x clearance / length = 0.7 deg for HanDD) sits on the housing for good.
+        yaws = list(self._yaws)
+        misaligned = lateral > 0.3e-3 or yaws[-1] > self.yaw_tolerance
+        w = self.stuck_window
+        stuck = (len(depths) > w and in_contact and misaligned and depths[-1 - w] - depths[-1] < 0.2e-3
+                 and errors[-1 - w] - errors[-1] < 0.5e-3 and yaws[-1 - w] - yaws[-1] < np.radians(0.5))
         return drifting or stuck or stalled
 
     # ------------------------------------------------------------------ what to command

@@ -120,6 +120,18 @@ def test_corrective_operator_steps_in_when_the_policy_drifts_away() -> None:
     assert not any(quiet)
 
 
+def test_corrective_operator_corrects_a_centred_but_turned_plug_resting_on_the_housing() -> None:
+    """A human sees a plug that sits centred but turned on the housing and rotates it; so must the persona."""
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), ScriptedOperator("corrective", seed=0))
+    env.reset(seed=0, options={"tcp_position": [0.0, 0.0, 0.01], "tcp_rotvec": [0.0, 0.0, np.radians(3.0)]})
+    still = np.zeros(3, dtype=np.float32)  # the policy does nothing: centred, 3 deg off in c
+    flags = [env.step(still)[4]["intervention"] for _ in range(30)]
+    assert not flags[0], "no instant takeover: the operator waits to see the plug jammed"
+    assert any(flags), "a jam with the yaw off must be corrected"
+    c = env.unwrapped.sim.tcp_pose6()[5]
+    assert abs(c) < np.radians(3.0), "the correction turns the plug towards the slot"
+
+
 def test_works_under_an_sb3_vec_env() -> None:
     op = FixedOperator({1}, [0.01, 0, 0, 0, 0, 0])
     venv = DummyVecEnv([lambda: InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), op)])

@@ -7,6 +7,7 @@ weight broadcast). :func:`learn_distributed` is the one-call entry point.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -159,8 +160,6 @@ class DistributedTrainer:
             return
         n = len(self.factories)
         if self.address is None and self.num_cpus is None:
-            import os
-
             self.num_cpus = max(os.cpu_count() or 1, math.ceil(n * self.actor_num_cpus))
         connect(self.address, num_cpus=self.num_cpus)
         ray = self._ray = require_ray()
@@ -171,8 +170,7 @@ class DistributedTrainer:
                            max_task_retries=0, num_cpus=self.actor_num_cpus)
             if self.detached:
                 options["lifetime"] = "detached"
-            seed = None if self.seed is None else self.seed
-            self.actors.append(remote_cls.options(**options).remote(factories, recipe, i, seed, self.deterministic))
+            self.actors.append(remote_cls.options(**options).remote(factories, recipe, i, self.seed, self.deterministic))
         self.alive = [True] * n
         self.incarnations = [[] for _ in range(n)]
         self.actor_versions = [-1] * n
@@ -394,7 +392,7 @@ class DistributedTrainer:
     # ------------------------------------------------------------------ storing and training
 
     def _consume(self, i: int, chunk: dict[str, Any]) -> bool:
-        model, callback = self.model, self._callback
+        callback = self._callback
         if len(chunk["policy_version"]):
             self.actor_versions[i] = int(chunk["policy_version"][-1])
         episodes = self.assembler.add(i, chunk)

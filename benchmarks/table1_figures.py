@@ -71,7 +71,8 @@ def occupancy(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Pat
             p = np.asarray(points)
             ax.hist2d(p[:, 0], p[:, 1], bins=[np.linspace(-30, 30, 121), np.linspace(-depth - 2, 40, 85)],
                       cmap="magma", norm=matplotlib.colors.LogNorm())
-        ax.fill_between([-30, -CLEARANCE_MM], -depth - 2, 0, color="0.6", alpha=0.4, label="housing")
+        ax.fill_between([-30, -CLEARANCE_MM], -depth - 2, 0, color="0.6", alpha=0.4,
+                        label="blocked for an aligned plug (a turned plug\nfits other offsets: 34 x 16 mm slot)")
         ax.fill_between([CLEARANCE_MM, 30], -depth - 2, 0, color="0.6", alpha=0.4)
         ax.plot([-CLEARANCE_MM, -CLEARANCE_MM, CLEARANCE_MM, CLEARANCE_MM], [0, -depth, -depth, 0], color="cyan",
                 lw=1, label=f"slot channel of the TCP (±{CLEARANCE_MM} mm)")

@@ -41,11 +41,9 @@ from benchmarks.configs import PROFILES, ROWS, Profile, RowConfig, get_profile, 
 from share_rl_algos.baselines import BASELINES, baseline_class, make_baseline, make_env
 from share_rl_algos.common.callbacks import CheckpointCallback, TaskMetricsCallback, save_checkpoint
 from share_rl_algos.common.callbacks import resume as resume_checkpoint
+from share_rl_algos.common.demos import demo_root_for, load_scripted_demos
 from share_rl_algos.vision import load_encoder
-from share_rl_algos.vision.features import encode_observations
 from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
-from share_rl_envs.hil.datasets import load_transitions
-from share_rl_envs.hil.generate import dataset_id_for, generate
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_ROOT = ROOT / "runs" / "table1"
@@ -176,22 +174,6 @@ class OccupancyCallback(BaseCallback):
 
 # ---------------------------------------------------------------------------- building a run
 
-def load_demos(model: BaseAlgorithm, env_id: str, n: int, vision: bool, encoder) -> int:
-    """Put ``n`` scripted-expert demonstrations of ``env_id`` into ``model``'s demo buffer (generated
-    once under ``runs/``, ~10 s); returns the number of transitions loaded."""
-    name = env_id.split("/")[-1]
-    root = ROOT / "runs" / ("demos" if name == "HanDD-AMP-v0" else f"demos_{name}")
-    dataset = dataset_id_for(env_id)
-    if not (root / dataset).exists():
-        generate(root, env_id, demos=n, examples=20, seed=0)
-    data = load_transitions(dataset, root)
-    keep = lambda obs: {k: v for k, v in obs.items() if vision or k != "image"}  # noqa: E731
-    model.replay_buffer.add_demo_transitions(encode_observations(keep(data.observations), encoder),
-                                             encode_observations(keep(data.next_observations), encoder),
-                                             data.actions, data.rewards, data.terminations, data.truncations)
-    return len(data.actions)
-
-
 def algo_kwargs(cfg: RowConfig, profile: Profile) -> dict:
     if cfg.learner == "PPO":
         kwargs = {"n_steps": 512, "batch_size": 64}
@@ -226,7 +208,8 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
             if not BASELINES[cfg.learner]["demos"]:
                 raise ValueError(f"row {cfg.row}: learner {cfg.learner} takes no demos (set demos=0)")
             env_id = env.unwrapped.spec.id.split(":")[-1]
-            state["demo_transitions"] = load_demos(model, env_id, cfg.demos, cfg.vision, encoder)
+            state["demo_transitions"] = load_scripted_demos(model, env_id, demo_root_for(env_id, ROOT / "runs"),
+                                                            cfg.demos, cfg.vision, encoder)
     _configure_logger(model, folder)
     history: list = state.get("history", [])
     occupancy: list = [tuple(p) for p in state.get("occupancy", [])]

@@ -28,3 +28,33 @@ def load_demonstrations(model, dataset_id: str, root: str | Path, env=None) -> i
     actions = np.clip(model.policy.scale_action(data.actions), -1.0, 1.0)
     return buffer.add_demo_transitions(data.observations, data.next_observations, actions, data.rewards,
                                        data.terminations, data.truncations)
+
+
+def demo_root_for(env_id: str, runs: str | Path = "runs") -> Path:
+    """Where :func:`load_scripted_demos` keeps an env's generated demos (one folder per env id)."""
+    name = env_id.split("/")[-1]
+    return Path(runs) / ("demos" if name == "HanDD-AMP-v0" else f"demos_{name}")
+
+
+def load_scripted_demos(model, env_id: str, root: str | Path, demos: int = 20, vision: bool = True,
+                        encoder=None) -> int:
+    """The scripted expert's demonstrations of ``env_id`` into ``model``'s demo buffer.
+
+    Generated under ``root`` on first use (``share_rl_envs.hil.generate``, ~10 s for 20), then
+    loaded; frames are encoded with ``encoder`` as :class:`~share_rl_algos.vision.EncodedImageWrapper`
+    does, or dropped when ``vision`` is false. Returns the transitions added.
+    """
+    from share_rl_algos.vision.features import encode_observations
+    from share_rl_envs.hil.datasets import load_transitions
+    from share_rl_envs.hil.generate import dataset_id_for, generate
+
+    root = Path(root)
+    dataset_id = dataset_id_for(env_id)
+    if not (root / dataset_id).exists():
+        generate(root, env_id, demos=demos, examples=20, seed=0)
+    data = load_transitions(dataset_id, root)
+    keep = lambda obs: {k: v for k, v in obs.items() if vision or k != "image"}  # noqa: E731
+    actions = np.clip(model.policy.scale_action(np.asarray(data.actions, np.float32)), -1.0, 1.0)
+    return model.replay_buffer.add_demo_transitions(
+        encode_observations(keep(data.observations), encoder), encode_observations(keep(data.next_observations), encoder),
+        actions, data.rewards, data.terminations, data.truncations)

@@ -21,6 +21,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from share_rl_algos.baselines import make_baseline, make_env
 from share_rl_algos.common.callbacks import TaskMetricsCallback
+from share_rl_algos.common.demos import demo_root_for, load_scripted_demos
 from share_rl_algos.distributed.trainer import DistributedTrainer
 from share_rl_algos.rlpd.rlpd import RLPD
 
@@ -50,23 +51,6 @@ class Progress(BaseCallback):
                   f"interventions {rate:.2f} policy v{s['policy_version']} (actors {s['actor_policy_versions']}) "
                   f"{speed:.0f} steps/s restarts {s['actor_restarts']} discarded {s['discarded_steps']}", flush=True)
         return True
-
-
-def load_demos(model, vision: bool, encoder, demos: int, root: Path) -> int:
-    """The paper's scripted demos (generated under ``root`` on first use) into the demo buffer."""
-    from share_rl_algos.vision.features import encode_observations
-    from share_rl_envs.hil.datasets import load_transitions
-    from share_rl_envs.hil.generate import dataset_id_for, generate
-
-    dataset_id = dataset_id_for(ENV_ID)
-    if not (root / dataset_id).exists():
-        generate(root, ENV_ID, demos=demos, examples=20, seed=0)
-    data = load_transitions(dataset_id, root)
-    keep = lambda obs: {k: v for k, v in obs.items() if vision or k != "image"}  # noqa: E731
-    actions = np.clip(model.policy.scale_action(np.asarray(data.actions, np.float32)), -1.0, 1.0)
-    return model.replay_buffer.add_demo_transitions(
-        encode_observations(keep(data.observations), encoder), encode_observations(keep(data.next_observations), encoder),
-        actions, data.rewards, data.terminations, data.truncations)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -105,8 +89,8 @@ def main(argv: list[str] | None = None) -> None:
     else:
         model = make_baseline(BASELINE, env, seed=args.seed, buffer_size=args.total_steps + 1000, learning_starts=100)
         if args.demos:
-            print(f"{load_demos(model, args.vision, encoder, args.demos, Path('runs') / 'demos')} demo transitions",
-                  flush=True)
+            n = load_scripted_demos(model, ENV_ID, demo_root_for(ENV_ID), args.demos, args.vision, encoder)
+            print(f"{n} demo transitions", flush=True)
         trainer = DistributedTrainer(model, factories, **options)
     remaining = args.total_steps - trainer.model.num_timesteps
     metrics = TaskMetricsCallback()

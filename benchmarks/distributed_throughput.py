@@ -210,7 +210,8 @@ def main() -> None:
         if r["phase"] == "collect" and r["mode"] != "transport":
             r["ratio_vs_single_process"] = r["env_steps_per_s"] / single
     load_after = load_average()
-    busy = max(load_before, load_after) > 0.5
+    # judged before the start: the benchmark's own actors raise the load average while it runs
+    busy = load_before > 1.0
     note = (f"2 actors collect {two / one:.2f}x the env steps/s of 1 (aim >= 1.7x: {'met' if two / one >= 1.7 else 'missed'}); "
             f"ShareRL/HanDD-AMP-v0 without vision. This machine has 2 cores shared by the actors and the learner "
             "(which also stores every transition and, in the train phase, trains).")

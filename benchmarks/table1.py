@@ -97,8 +97,10 @@ def summarize(results: list[dict]) -> dict[str, dict]:
             continue
         succ = [100 * r["success_rate"] for r in runs]
         cyc = [r["cycle_time_s"] for r in runs]
+        cyc_ok = [r["cycle_time_success_s"] for r in runs if r.get("cycle_time_success_s") is not None]
         table[row] = {"seeds": sorted(r["seed"] for r in runs), "success": np.mean(succ), "success_sem": sem(succ),
-                      "cycle": np.mean(cyc), "cycle_sem": sem(cyc), "env_steps": int(np.mean([r["env_steps"] for r in runs])),
+                      "cycle": np.mean(cyc), "cycle_sem": sem(cyc),
+                      "cycle_success": float(np.mean(cyc_ok)) if cyc_ok else None, "env_steps": int(np.mean([r["env_steps"] for r in runs])),
                       "wall_min": np.mean([r["wall_time_s"] for r in runs]) / 60,
                       "rss_mb": max((r.get("peak_rss_mb") or 0) for r in runs),
                       "steps_to_95": [r.get("steps_to_95") for r in runs]}
@@ -111,16 +113,16 @@ def markdown(profile: str, table: dict[str, dict]) -> str:
     lines = [f"## Profile `{profile}`: {prof.total_steps} env steps per learner, final evaluation "
              f"{prof.final_eval_episodes} deterministic rollouts without interventions, mean ± s.e.m. over seeds",
              "",
-             "| Method | Success [%] | Time [s] | Paper success [%] | Paper time [s] | Structure | Demos | "
-             "Interventions | Seeds | Env steps | Wall time / run [min] |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| Method | Success [%] | Time [s] | Time of successes [s] | Paper success [%] | Paper time [s] | "
+             "Structure | Demos | Interventions | Seeds | Env steps | Wall time / run [min] |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for row, t in table.items():
         cfg = get_row(row)
         paper = PAPER_TABLE1[row]
         learned = cfg.trains
         lines.append(
             f"| {row} | {t['success']:.0f} ± {t['success_sem']:.0f} | {t['cycle']:.1f} ± {t['cycle_sem']:.1f} | "
-            f"{paper[0]:.0f} | {paper[1]:.1f} | {tick(cfg.structured) if learned else '-'} | "
+            f"{'-' if t['cycle_success'] is None else format(t['cycle_success'], '.1f')} | {paper[0]:.0f} | {paper[1]:.1f} | {tick(cfg.structured) if learned else '-'} | "
             f"{tick(cfg.demos) if learned else '-'} | {tick(cfg.interventions) if learned else '-'} | "
             f"{','.join(map(str, t['seeds']))} | {t['env_steps']} | {t['wall_min']:.1f} |")
     if "SHaRe-RL" in table:
@@ -143,7 +145,10 @@ def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_D
             sections[p] = markdown(p, summarize(rs))
     header = ("# Table 1 in simulation\n\nRegenerate with `python -m benchmarks.table1 --profile <profile>`. "
               "Paper columns: the SHaRe-RL paper's Table 1 (real robot, 3 h budget). Time: cycle time from the "
-              "start of the rollout, approach included, until success or the timeout (paper definition).\n\n")
+              "start of the rollout, approach included, until success or the timeout (paper definition). In our "
+              "sim a success takes longer than the learned primitive's timeout (~9.4 s: the snap-in runs after "
+              "AMP2), so failing rows can show a shorter Time than succeeding ones; \"Time of successes\" "
+              "averages successful rollouts only.\n\n")
     (results_dir / "table1.md").write_text(header + "\n".join(sections.values()))
 
     gen_path = results_dir / "generalization.json"

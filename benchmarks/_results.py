@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 import platform
 import subprocess
 from importlib import metadata
@@ -62,3 +63,16 @@ def write_results(name: str, records: list[dict], results_dir: Path | None = Non
     payload = {"machine": machine_info(), "versions": versions(), "git_rev": git_rev(), **extra, "records": records}
     path.write_text(json.dumps(payload, indent=2) + "\n")
     return path
+
+
+def merge_results(name: str, records: list[dict], replaces: Callable[[dict], bool],
+                  results_dir: Path | None = None) -> list[dict]:
+    """Add ``records`` to ``<results_dir>/<name>.json``, dropping the stored records ``replaces`` picks
+    (the runs these supersede); returns the merged records (nothing is written when they are empty)."""
+    folder = Path(results_dir) if results_dir is not None else RESULTS_DIR
+    path = folder / f"{name}.json"
+    old = json.loads(path.read_text())["records"] if path.is_file() else []
+    merged = [r for r in old if not replaces(r)] + list(records)
+    if merged:
+        write_results(name, merged, folder)
+    return merged

@@ -13,13 +13,12 @@ Resumable: a killed run continues from its checkpoint with ``--resume``.
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import replace
 from pathlib import Path
 
 import torch as th
 
-from benchmarks._results import RESULTS_DIR, write_results
+from benchmarks._results import RESULTS_DIR, merge_results
 from benchmarks.configs import Profile, get_row
 from benchmarks.train import ROOT, train
 
@@ -34,18 +33,14 @@ def run(vision: bool, seed: int, total_steps: int, eval_every: int, eval_episode
     profile = Profile("quick_learning", total_steps=total_steps, eval_every=eval_every, eval_episodes=eval_episodes,
                       final_eval_episodes=eval_episodes, generalization_episodes=0)
     folder = RUN_ROOT / f"HanDD-AMP-v0_{'vision' if vision else 'novision'}_bc{bc_coef:g}_s{seed}_v3"
-    if not resume and (folder / "model.zip").is_file():
-        raise FileExistsError(f"{folder} already holds a run; pass --resume or delete it")
     return train(cfg, seed, profile, folder, resume, progress_bar=False)["curve"]
 
 
-def merge_results(vision: bool, seed: int, bc_coef: float, curve: list[dict]) -> Path:
-    path = RESULTS_DIR / "quick_learning.json"
-    records = json.loads(path.read_text())["records"] if path.is_file() else []
+def record_curve(vision: bool, seed: int, bc_coef: float, curve: list[dict]) -> Path:
     algo = "SHaRe-RL (RLPD + demos + interventions)" + (f", bc_coef={bc_coef:g}" if bc_coef else ", pure RLPD")
-    records = [r for r in records if not (r["algo"] == algo and r["vision"] == vision and r["seed"] == seed)]
-    records += [{"algo": algo, "env_id": "ShareRL/HanDD-AMP-v0", "vision": vision, "seed": seed, **h} for h in curve]
-    return write_results("quick_learning", records)
+    records = [{"algo": algo, "env_id": "ShareRL/HanDD-AMP-v0", "vision": vision, "seed": seed, **h} for h in curve]
+    merge_results("quick_learning", records, lambda r: r["algo"] == algo and r["vision"] == vision and r["seed"] == seed)
+    return RESULTS_DIR / "quick_learning.json"
 
 
 def main() -> None:
@@ -60,7 +55,7 @@ def main() -> None:
     args = parser.parse_args()
     curve = run(args.vision, args.seed, args.total_steps, args.eval_every, args.eval_episodes, args.bc_coef,
                 args.resume)
-    print("wrote", merge_results(args.vision, args.seed, args.bc_coef, curve))
+    print("wrote", record_curve(args.vision, args.seed, args.bc_coef, curve))
 
 
 if __name__ == "__main__":

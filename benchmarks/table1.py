@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks._results import RESULTS_DIR, write_results
+from benchmarks._results import RESULTS_DIR, merge_results
 from benchmarks.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, get_row
 from benchmarks.train import ROOT, RUN_ROOT, run_dir
 
@@ -133,11 +133,9 @@ def markdown(profile: str, table: dict[str, dict]) -> str:
 
 
 def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_DIR) -> None:
-    path = results_dir / "table1.json"
-    old = json.loads(path.read_text())["records"] if path.is_file() else []
-    records = [r for r in old if r.get("profile") != profile]
-    records += [{k: r.get(k) for k in RECORD_FIELDS} for r in results]
-    write_results("table1", records, results_dir)
+    same_profile = lambda r: r.get("profile") == profile  # noqa: E731  (this collect replaces them)
+    records = merge_results("table1", [{k: r.get(k) for k in RECORD_FIELDS} for r in results], same_profile,
+                            results_dir)
     sections = {}
     for p in PROFILES:
         rs = [r for r in records if r.get("profile") == p]
@@ -151,17 +149,14 @@ def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_D
               "averages successful rollouts only.\n\n")
     (results_dir / "table1.md").write_text(header + "\n".join(sections.values()))
 
-    gen_path = results_dir / "generalization.json"
-    gen_old = json.loads(gen_path.read_text())["records"] if gen_path.is_file() else []
-    gen = [g for g in gen_old if g.get("profile") != profile]
+    gen = []
     for r in results:
         if r["row"] == "SHaRe-RL":
-            gen.append({"connector": "handd", "seed": r["seed"], "profile": profile, "success_rate": r["success_rate"],
-                        "cycle_time_s": r["cycle_time_s"], "episodes": r["episodes"], "trained_on": "handd"})
+            trained = {"connector": "handd", **{k: r[k] for k in ("success_rate", "cycle_time_s", "episodes")}}
             gen += [{**{k: g[k] for k in ("connector", "success_rate", "cycle_time_s", "episodes")},
-                     "seed": r["seed"], "profile": profile, "trained_on": "handd"} for g in r.get("generalization", [])]
-    if gen:
-        write_results("generalization", gen, results_dir)
+                     "seed": r["seed"], "profile": profile, "trained_on": "handd"}
+                    for g in [trained, *r.get("generalization", [])]]
+    merge_results("generalization", gen, same_profile, results_dir)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -39,7 +39,7 @@ from stable_baselines3.common.logger import configure
 
 from benchmarks.configs import PROFILES, ROWS, Profile, RowConfig, get_profile, get_row
 from share_rl_algos.baselines import BASELINES, baseline_class, make_baseline, make_env
-from share_rl_algos.common.callbacks import CheckpointCallback, TaskMetricsCallback, save_checkpoint
+from share_rl_algos.common.callbacks import CheckpointCallback, TaskMetricsCallback, save_checkpoint, write_atomically
 from share_rl_algos.common.callbacks import resume as resume_checkpoint
 from share_rl_algos.common.demos import demo_root_for, load_scripted_demos
 from share_rl_algos.vision import load_encoder
@@ -85,7 +85,7 @@ def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trac
             obs, _, terminated, truncated, info = env.step(policy(obs))
             done = terminated or truncated
             if record_trace and k == 0:
-                pose = env.unwrapped.sim.tcp_pose6()
+                pose = u.sim.tcp_pose6()
                 trace.append({"t": round(info["cycle_time"], 3), "x_mm": round(pose[0] * 1e3, 3),
                               "z_mm": round(pose[2] * 1e3, 3), "primitive": info["primitive"],
                               "max_abs_wrench": [round(float(w), 3) for w in info["max_abs_wrench"]],
@@ -194,6 +194,9 @@ def _configure_logger(model: BaseAlgorithm, folder: Path) -> None:
 
 
 def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: bool, progress_bar: bool) -> dict:
+    if not resume and (folder / "model.zip").is_file():
+        raise FileExistsError(f"{folder} already holds a run; pass --resume to continue it, or delete the folder "
+                              "to start over")
     encoder = load_encoder() if cfg.vision else None
     env = make_env(cfg.learner, vision=cfg.vision, training=True, seed=seed, encoder=encoder,
                    interventions=cfg.interventions)
@@ -288,9 +291,6 @@ def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, r
     th.set_num_threads(threads)
     folder = run_dir(row, seed, profile, root)
     folder.mkdir(parents=True, exist_ok=True)
-    if not resume and (folder / "model.zip").is_file():
-        raise FileExistsError(f"{folder} already holds a run; pass --resume to continue it, or delete the folder "
-                              "to start over")
     result = train(cfg, seed, prof, folder, resume, progress_bar) if cfg.trains else evaluate_controller(cfg, seed, prof)
     # runs sharing the machine (benchmarks.table1 --jobs) make each other's wall time longer
     jobs = int(os.environ.get("SHARE_RL_TABLE1_JOBS", "1"))
@@ -300,9 +300,7 @@ def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, r
 
 
 def _write_result(folder: Path, record: dict) -> dict:
-    tmp = folder / "result.json.tmp"
-    tmp.write_text(json.dumps(record) + "\n")
-    os.replace(tmp, folder / "result.json")
+    write_atomically(lambda p: p.write_text(json.dumps(record) + "\n"), folder / "result.json")
     print(f"[{record['row']} s{record['seed']}] success {record['success_rate']:.2f}  cycle "
           f"{record['cycle_time_s']:.2f}s  wall {record['wall_time_s']:.0f}s -> {folder / 'result.json'}", flush=True)
     return record

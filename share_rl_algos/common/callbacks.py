@@ -73,7 +73,8 @@ class CheckpointCallback(BaseCallback):
             self._last = self.num_timesteps
 
 
-def _atomic(write, target: Path) -> None:
+def write_atomically(write, target: Path) -> None:
+    """``write(tmp_path)``, then rename onto ``target``: a reader never sees half a file."""
     tmp = target.with_name(target.name + ".tmp")
     write(tmp)
     produced = tmp if tmp.exists() else tmp.with_name(tmp.name + ".zip")  # SB3 may append .zip
@@ -84,11 +85,11 @@ def save_checkpoint(model, path: str | Path, extra: dict | None = None) -> Path:
     """Write ``model.zip``, ``buffer.pkl`` and ``state.json`` under ``path`` atomically."""
     path = Path(path)
     path.mkdir(parents=True, exist_ok=True)
-    _atomic(lambda p: model.save(p), path / "model.zip")
+    write_atomically(lambda p: model.save(p), path / "model.zip")
     if getattr(model, "replay_buffer", None) is not None:
-        _atomic(lambda p: model.save_replay_buffer(p), path / "buffer.pkl")
+        write_atomically(lambda p: model.save_replay_buffer(p), path / "buffer.pkl")
     state = {"num_timesteps": int(model.num_timesteps), **(extra or {})}
-    _atomic(lambda p: p.write_text(json.dumps(state)), path / "state.json")
+    write_atomically(lambda p: p.write_text(json.dumps(state)), path / "state.json")
     return path
 
 

@@ -35,11 +35,13 @@ BASELINES = {
 
 
 def make_env(name: str, vision: bool = True, connector: str = "handd", training: bool = True, seed: int = 0,
-             encoder=None, interventions: bool | None = None, **env_kwargs: Any) -> gym.Env:
+             encoder=None, interventions: bool | None = None, image_shifts: int = 0, **env_kwargs: Any) -> gym.Env:
     """The env a baseline trains on (interventions only while training).
 
     :param interventions: override the baseline's default (ablations such as SHaRe-RL without
         interventions); never applied when ``training`` is false.
+    :param image_shifts: shifted copies of each frame encoded for random-shift augmentation
+        (:class:`~share_rl_algos.vision.EncodedImageWrapper`; the eval env needs the same value).
     """
     from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
 
@@ -52,7 +54,7 @@ def make_env(name: str, vision: bool = True, connector: str = "handd", training:
     if training and interventions:
         env = InterventionWrapper(env, ScriptedOperator("corrective", seed=seed))
     if vision:
-        env = EncodedImageWrapper(env, encoder)
+        env = EncodedImageWrapper(env, encoder, image_shifts=image_shifts, seed=seed)
     return Monitor(env)
 
 

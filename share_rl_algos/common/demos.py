@@ -37,12 +37,13 @@ def demo_root_for(env_id: str, runs: str | Path = "runs") -> Path:
 
 
 def load_scripted_demos(model, env_id: str, root: str | Path, demos: int = 20, vision: bool = True,
-                        encoder=None) -> int:
+                        encoder=None, image_shifts: int = 0, seed: int = 0) -> int:
     """The scripted expert's demonstrations of ``env_id`` into ``model``'s demo buffer.
 
     Generated under ``root`` on first use (``share_rl_envs.hil.generate``, ~10 s for 20), then
     loaded; frames are encoded with ``encoder`` as :class:`~share_rl_algos.vision.EncodedImageWrapper`
-    does, or dropped when ``vision`` is false. Returns the transitions added.
+    does (with ``image_shifts`` shifted copies per frame, shifts drawn from ``seed``), or dropped when
+    ``vision`` is false. Returns the transitions added.
     """
     from share_rl_algos.vision.features import encode_observations
     from share_rl_envs.hil.datasets import load_transitions
@@ -53,8 +54,12 @@ def load_scripted_demos(model, env_id: str, root: str | Path, demos: int = 20, v
     if not (root / dataset_id).exists():
         generate(root, env_id, demos=demos, examples=20, seed=0)
     data = load_transitions(dataset_id, root)
-    keep = lambda obs: {k: v for k, v in obs.items() if vision or k != "image"}  # noqa: E731
+    rng = np.random.default_rng(seed)
+
+    def encode(obs: dict) -> dict:
+        kept = {k: v for k, v in obs.items() if vision or k != "image"}
+        return encode_observations(kept, encoder, image_shifts, rng=rng)
+
     actions = np.clip(model.policy.scale_action(np.asarray(data.actions, np.float32)), -1.0, 1.0)
-    return model.replay_buffer.add_demo_transitions(
-        encode_observations(keep(data.observations), encoder), encode_observations(keep(data.next_observations), encoder),
-        actions, data.rewards, data.terminations, data.truncations)
+    return model.replay_buffer.add_demo_transitions(encode(data.observations), encode(data.next_observations),
+                                                    actions, data.rewards, data.terminations, data.truncations)

@@ -6,6 +6,13 @@ feature map (float32, ``(C, h, w)``) once per env step, so buffers hold features
 re-encoded. :class:`SpatialEmbeddingExtractor` (HIL-SERL's learned spatial embeddings + a
 bottleneck, trained with the critic) turns the map into a vector and concatenates the
 flattened proprioceptive keys.
+
+Random-shift augmentation (DrQ / HIL-SERL pad-and-crop) within that budget: with
+``image_shifts=K`` the wrapper also encodes K randomly shifted copies of each frame
+(``obs["image_features_shifted"]``, ``(K, C, h, w)``), and the extractor, in training mode
+(SB3's gradient steps), reads one of the K + 1 maps at random per sample; acting, evaluation and
+the target critic (always in eval mode) read the unshifted map. K encodes per env step instead of
+two per sample per gradient step.
 """
 
 from __future__ import annotations
@@ -20,6 +27,24 @@ from torch import nn
 from share_rl_algos.vision.resnet import ResNet10, load_encoder
 
 FEATURE_KEY = "image_features"
+#: Encoded randomly shifted copies of the frame, ``(K, C, h, w)`` (only with ``image_shifts > 0``).
+SHIFTED_KEY = "image_features_shifted"
+
+
+def shift_images(images: th.Tensor, shifts: th.Tensor) -> th.Tensor:
+    """Move each image by its integer shift, edges replicated (pad-and-crop).
+
+    :param images: ``(N, 3, H, W)``.
+    :param shifts: ``(N, 2)`` integer ``(dy, dx)``; ``out[:, :, y, x] = images[:, :, y - dy, x - dx]``
+        inside the frame, the border pixel beyond it.
+    """
+    n, _, h, w = images.shape
+    pad = int(shifts.abs().max()) if len(shifts) else 0
+    if pad == 0:
+        return images.float()
+    padded = nn.functional.pad(images.float(), (pad, pad, pad, pad), mode="replicate")
+    return th.stack([padded[i, :, pad - dy:pad - dy + h, pad - dx:pad - dx + w]
+                     for i, (dy, dx) in enumerate(shifts.tolist())])
 
 
 def encode_images(encoder: ResNet10, images: np.ndarray, chunk: int = 128) -> np.ndarray:
@@ -31,12 +56,23 @@ def encode_images(encoder: ResNet10, images: np.ndarray, chunk: int = 128) -> np
     return np.concatenate(maps).astype(np.float32)
 
 
-def encode_observations(observations: dict, encoder: ResNet10 | None) -> dict:
-    """Batched raw observations -> the :class:`EncodedImageWrapper` layout (``image`` -> ``image_features``)."""
+def encode_observations(observations: dict, encoder: ResNet10 | None, image_shifts: int = 0, max_shift: int = 4,
+                        rng: np.random.Generator | None = None) -> dict:
+    """Batched raw observations -> the :class:`EncodedImageWrapper` layout (``image`` -> ``image_features``
+    and, with ``image_shifts`` > 0, ``image_features_shifted`` from random shifts in ``[-max_shift, max_shift]``)."""
     if "image" not in observations:
         return observations
+    images = np.asarray(observations["image"])
     out = {k: v for k, v in observations.items() if k != "image"}
-    out[FEATURE_KEY] = encode_images(encoder, observations["image"])
+    out[FEATURE_KEY] = encode_images(encoder, images)
+    if image_shifts > 0:
+        rng = rng if rng is not None else np.random.default_rng()
+        n = len(images)
+        shifts = th.as_tensor(rng.integers(-max_shift, max_shift + 1, (n * image_shifts, 2)))
+        frames = th.as_tensor(images).permute(0, 3, 1, 2).repeat_interleave(image_shifts, dim=0)
+        with th.no_grad():
+            maps = th.cat([encoder(part) for part in shift_images(frames, shifts).split(128)])
+        out[SHIFTED_KEY] = maps.reshape(n, image_shifts, *maps.shape[1:]).numpy().astype(np.float32)
     return out
 
 
@@ -45,26 +81,38 @@ class EncodedImageWrapper(gym.ObservationWrapper):
 
     :param env: an env with a uint8 HWC ``image`` key.
     :param encoder: a :class:`ResNet10` (default: the shipped pretrained weights, frozen).
+    :param image_shifts: randomly shifted copies encoded per frame for augmentation (0 = off).
+    :param max_shift: largest shift in pixels (HIL-SERL pads 4 px of a 128 px frame).
+    :param seed: seed of the shifts' generator (its own: the env's random stream is untouched).
     """
 
-    def __init__(self, env: gym.Env, encoder: ResNet10 | None = None) -> None:
+    def __init__(self, env: gym.Env, encoder: ResNet10 | None = None, image_shifts: int = 0, max_shift: int = 4,
+                 seed: int | None = None) -> None:
         super().__init__(env)
         space = env.observation_space
         if not isinstance(space, spaces.Dict) or "image" not in space.spaces:
             raise ValueError(f"EncodedImageWrapper needs a Dict observation with an 'image' key, got {space}")
+        if image_shifts < 0 or max_shift < 1:
+            raise ValueError(f"image_shifts must be >= 0 and max_shift >= 1, got {image_shifts} and {max_shift}")
         self.encoder = encoder or load_encoder()
+        self.image_shifts, self.max_shift = int(image_shifts), int(max_shift)
+        self._rng = np.random.default_rng(seed)
         h, w, _ = space["image"].shape
         with th.no_grad():
             shape = tuple(self.encoder(th.zeros(1, 3, h, w)).shape[1:])
         others = {k: v for k, v in space.spaces.items() if k != "image"}
-        self.observation_space = spaces.Dict({**others, FEATURE_KEY: spaces.Box(-np.inf, np.inf, shape, np.float32)})
+        features = {FEATURE_KEY: spaces.Box(-np.inf, np.inf, shape, np.float32)}
+        if self.image_shifts:
+            features[SHIFTED_KEY] = spaces.Box(-np.inf, np.inf, (self.image_shifts, *shape), np.float32)
+        self.observation_space = spaces.Dict({**others, **features})
 
     def observation(self, observation: dict) -> dict:
-        out = {k: v for k, v in observation.items() if k != "image"}
-        with th.no_grad():
-            image = th.as_tensor(observation["image"]).permute(2, 0, 1).unsqueeze(0)
-            out[FEATURE_KEY] = self.encoder(image)[0].numpy().astype(np.float32)
-        return out
+        batch = {k: np.asarray(v)[None] for k, v in observation.items()}
+        return {k: v[0] for k, v in self.encode_batch(batch).items()}
+
+    def encode_batch(self, observations: dict) -> dict:
+        """Batched raw observations (e.g. a demo dataset) -> this wrapper's observation layout."""
+        return encode_observations(observations, self.encoder, self.image_shifts, self.max_shift, self._rng)
 
 
 class SpatialEmbeddingExtractor(BaseFeaturesExtractor):
@@ -76,7 +124,7 @@ class SpatialEmbeddingExtractor(BaseFeaturesExtractor):
     """
 
     def __init__(self, observation_space: spaces.Dict, num_kernels: int = 8, bottleneck: int = 256) -> None:
-        keys = sorted(k for k in observation_space.spaces if k != FEATURE_KEY)
+        keys = sorted(k for k in observation_space.spaces if k not in (FEATURE_KEY, SHIFTED_KEY))
         flat = sum(int(np.prod(observation_space[k].shape)) for k in keys)
         has_image = FEATURE_KEY in observation_space.spaces
         super().__init__(observation_space, flat + (bottleneck if has_image else 0))
@@ -90,6 +138,10 @@ class SpatialEmbeddingExtractor(BaseFeaturesExtractor):
         parts = [observations[k].flatten(1) for k in self.keys]
         if self.has_image:
             fmap = observations[FEATURE_KEY]  # (B, C, h, w)
+            if self.training and SHIFTED_KEY in observations:  # random-shift augmentation, one map per sample
+                maps = th.cat([fmap.unsqueeze(1), observations[SHIFTED_KEY]], dim=1)
+                pick = th.randint(0, maps.shape[1], (maps.shape[0],), device=fmap.device)
+                fmap = maps[th.arange(maps.shape[0], device=fmap.device), pick]
             embedded = th.einsum("bchw,chwk->bck", fmap, self.kernel).flatten(1)
             parts.append(self.bottleneck(embedded))
         return th.cat(parts, dim=1)

@@ -10,6 +10,7 @@ import torch as th
 import share_rl_envs  # noqa: F401
 from share_rl_algos import RLPD
 from share_rl_algos.vision import EncodedImageWrapper, ResNet10, SpatialEmbeddingExtractor, load_encoder
+from share_rl_algos.vision.features import FEATURE_KEY, SHIFTED_KEY, shift_images
 
 
 def test_shipped_encoder_is_frozen_and_small() -> None:
@@ -27,7 +28,8 @@ def test_cached_features_equal_direct_encoding() -> None:
     assert "image" not in obs and obs["image_features"].shape == (128, 4, 4)
     with th.no_grad():
         direct = env.encoder(th.as_tensor(raw["image"]).permute(2, 0, 1)[None])[0].numpy()
-    np.testing.assert_allclose(obs["image_features"], direct, rtol=1e-5, atol=1e-6)
+    # equal up to float32 summation order (batched vs single-frame memory layout)
+    np.testing.assert_allclose(obs["image_features"], direct, rtol=1e-5, atol=2e-5)
     assert env.observation_space["image_features"].contains(obs["image_features"])
 
 
@@ -58,3 +60,79 @@ def test_bad_weights_fail_clearly(tmp_path) -> None:
 def test_wrapper_needs_an_image() -> None:
     with pytest.raises(ValueError, match="'image' key"):
         EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-NoVision-v0"))
+
+
+# --------------------------------------------------------------------------- random-shift augmentation
+
+def test_shift_images_matches_an_edge_padded_reference() -> None:
+    rng = np.random.default_rng(0)
+    images = th.as_tensor(rng.integers(0, 255, (3, 3, 10, 12)), dtype=th.float32)
+    shifts = th.tensor([[0, 0], [2, -3], [-4, 1]])
+    out = shift_images(images, shifts)
+    assert out.shape == images.shape
+    for i, (dy, dx) in enumerate(shifts.tolist()):
+        padded = np.pad(images[i].numpy(), ((0, 0), (4, 4), (4, 4)), mode="edge")
+        expected = padded[:, 4 - dy:4 - dy + 10, 4 - dx:4 - dx + 12]
+        np.testing.assert_array_equal(out[i].numpy(), expected)
+    # content moves by +dy rows: pixel (y, x) of the input lands at (y + 2, x - 3)
+    np.testing.assert_array_equal(out[1, :, 2 + 3, 5 - 3].numpy(), images[1, :, 3, 5].numpy())
+
+
+def test_shifted_features_are_encodings_of_shifted_frames_and_leave_the_env_alone() -> None:
+    plain = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v0"))
+    shifted = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v0"), image_shifts=3, seed=1)
+    obs_plain, _ = plain.reset(seed=4)
+    obs, _ = shifted.reset(seed=4)
+    assert shifted.observation_space.contains(obs) and obs[SHIFTED_KEY].shape == (3, 128, 4, 4)
+    # the shifts have their own generator: the env's reset pose and the unshifted map are unchanged
+    np.testing.assert_array_equal(obs["state"], obs_plain["state"])
+    np.testing.assert_array_equal(obs[FEATURE_KEY], obs_plain[FEATURE_KEY])
+    assert not np.allclose(obs[SHIFTED_KEY][0], obs[FEATURE_KEY])
+    # each shifted map is the encoding of the frame moved by one of the allowed shifts
+    raw, _ = gym.make("ShareRL/HanDD-AMP-v0").reset(seed=4)
+    frame = th.as_tensor(raw["image"]).permute(2, 0, 1)[None]
+    with th.no_grad():
+        candidates = {(dy, dx): shifted.encoder(shift_images(frame, th.tensor([[dy, dx]])))[0].numpy()
+                      for dy in range(-4, 5) for dx in range(-4, 5)}
+    for k in range(3):
+        assert min(np.abs(m - obs[SHIFTED_KEY][k]).max() for m in candidates.values()) < 1e-4
+
+
+def test_extractor_reads_a_random_shift_in_training_and_the_unshifted_map_otherwise() -> None:
+    space = gym.spaces.Dict({"state": gym.spaces.Box(-1, 1, (4,)),
+                             FEATURE_KEY: gym.spaces.Box(-np.inf, np.inf, (8, 4, 4)),
+                             SHIFTED_KEY: gym.spaces.Box(-np.inf, np.inf, (2, 8, 4, 4))})
+    extractor = SpatialEmbeddingExtractor(space, bottleneck=16)
+    assert extractor.features_dim == 4 + 16  # the shifted maps are not flattened into the state
+    th.manual_seed(0)
+    obs = {k: th.randn(64, *s.shape) for k, s in space.spaces.items()}
+    unshifted = {k: v for k, v in obs.items() if k != SHIFTED_KEY}
+    extractor.eval()
+    th.testing.assert_close(extractor(obs), extractor(unshifted))
+    candidates = th.stack([extractor({**unshifted, FEATURE_KEY: m})
+                           for m in [obs[FEATURE_KEY], obs[SHIFTED_KEY][:, 0], obs[SHIFTED_KEY][:, 1]]])
+    extractor.train()
+    out = extractor(obs)
+    match = (out.unsqueeze(0) - candidates).abs().amax(-1) < 1e-5  # (3, B): which map each sample read
+    assert bool((match.sum(0) == 1).all())
+    assert bool(match.any(1).all())  # all three maps get picked across the batch
+
+
+def test_rlpd_trains_with_shifted_features_and_demos() -> None:
+    from share_rl_algos import DemoOnlineReplayBuffer
+
+    env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v0"), image_shifts=1, seed=0)
+    model = RLPD("MultiInputPolicy", env, buffer_size=300, learning_starts=10, batch_size=16, gradient_steps=1,
+                 replay_buffer_class=DemoOnlineReplayBuffer,
+                 policy_kwargs={"features_extractor_class": SpatialEmbeddingExtractor})
+    raw_env = gym.make("ShareRL/HanDD-AMP-v0")
+    frames = [raw_env.reset(seed=0)[0]] + [raw_env.step(raw_env.action_space.sample())[0] for _ in range(4)]
+    batch = {k: np.stack([f[k] for f in frames]) for k in frames[0]}
+    encoded = env.encode_batch(batch)  # how demo datasets get the wrapper's layout
+    assert encoded[SHIFTED_KEY].shape == (5, 1, 128, 4, 4)
+    obs = {k: v[:-1] for k, v in encoded.items()}
+    nxt = {k: v[1:] for k, v in encoded.items()}
+    model.replay_buffer.add_demo_transitions(obs, nxt, np.zeros((4, 3), np.float32), np.zeros(4), np.zeros(4),
+                                             np.zeros(4))
+    model.learn(20)
+    assert model.replay_buffer.sample(8).observations[SHIFTED_KEY].shape == (8, 1, 128, 4, 4)

@@ -39,6 +39,11 @@ class RLPD(InterventionMixin, SAC):
         carries a BC term; with a 0/1 sparse reward the critic separates actions only weakly early
         on, and pure RLPD's actor stayed uncorrelated with the demos after 6000 steps while BC alone
         on the same features and data solved the task (see benchmarks/results/quick_learning.json).
+    :param bc_q_filter: keep a demo row in the BC term only where the critic rates its action above
+        the policy's (the Q-filter of Nair et al. 2018, "Overcoming Exploration in RL with
+        Demonstrations"): BC guides early learning and fades where the policy has become better than
+        the (slow, one-axis-at-a-time) operator. The loss is averaged over all demo rows, so its
+        weight falls with the share kept (logged as ``train/bc_kept``).
 
     Intervened steps are stored with the executed action (:class:`InterventionMixin`).
     """
@@ -49,7 +54,7 @@ class RLPD(InterventionMixin, SAC):
                  n_critics: int | None = None, critic_subset: int | None = None,
                  actor_q_reduction: str | None = None, entropy_backup: bool | None = None,
                  actor_update: str = "last", target_entropy: str | float = "auto", bc_coef: float = 0.0,
-                 **kwargs: Any) -> None:
+                 bc_q_filter: bool = False, **kwargs: Any) -> None:
         params = preset(preset_name or DEFAULT_PRESET)
         for key in ("gradient_steps", "batch_size", "gamma", "tau", "ent_coef"):
             kwargs.setdefault(key, params[key])
@@ -61,6 +66,7 @@ class RLPD(InterventionMixin, SAC):
         if not (np.isfinite(bc_coef) and bc_coef >= 0):
             raise ValueError(f"bc_coef must be >= 0, got {bc_coef}")
         self.bc_coef = float(bc_coef)
+        self.bc_q_filter = bool(bc_q_filter)
         self.preset_name = preset_name or DEFAULT_PRESET
         if not 1 <= self.critic_subset <= self.n_critics:
             raise ValueError(f"critic_subset must be in [1, n_critics={self.n_critics}], got {self.critic_subset}")
@@ -92,7 +98,7 @@ class RLPD(InterventionMixin, SAC):
         if self.ent_coef_optimizer is not None:
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)
-        critic_losses, actor_losses, ent_coefs, ent_losses, q_means, bc_losses = [], [], [], [], [], []
+        critic_losses, actor_losses, ent_coefs, ent_losses, q_means, bc_losses, bc_kept = [], [], [], [], [], [], []
         for step in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             discounts = data.discounts if data.discounts is not None else self.gamma
@@ -119,14 +125,21 @@ class RLPD(InterventionMixin, SAC):
                 actions_pi, log_prob = self.actor.action_dist.log_prob_from_params(mean, log_std, **dist_kwargs)
                 log_prob = log_prob.reshape(-1, 1)
                 ent_coef, ent_loss = self._temperature(log_prob)
-                q_pi = self.critic.q_all(data.observations, actions_pi)
-                q_pi = q_pi.mean(dim=0) if self.actor_q_reduction == "mean" else q_pi.min(dim=0).values
+                q_pi = self._reduce_q(self.critic.q_all(data.observations, actions_pi))
                 actor_loss = (ent_coef * log_prob.flatten() - q_pi).mean()
                 n_demo = self._demo_rows(batch_size)
                 if self.bc_coef > 0 and n_demo > 0:
                     demo_actions = data.actions[:n_demo].clamp(-1 + 1e-4, 1 - 1e-4)  # atanh is infinite at +-1
                     dist = self.actor.action_dist.proba_distribution(mean[:n_demo], log_std[:n_demo])
-                    bc_nll = -dist.log_prob(demo_actions).mean()
+                    nll = -dist.log_prob(demo_actions)
+                    if self.bc_q_filter:
+                        with th.no_grad():
+                            demo_obs = _rows(data.observations, n_demo)
+                            keep = (self._reduce_q(self.critic.q_all(demo_obs, data.actions[:n_demo]))
+                                    > q_pi[:n_demo]).float()
+                        nll = nll * keep
+                        bc_kept.append(keep.mean().item())
+                    bc_nll = nll.mean()
                     actor_loss = actor_loss + self.bc_coef * bc_nll
                     bc_losses.append(bc_nll.item())
                 self.actor.optimizer.zero_grad()
@@ -147,8 +160,19 @@ class RLPD(InterventionMixin, SAC):
             self.logger.record("train/ent_coef_loss", float(np.mean(ent_losses)))
         if bc_losses:
             self.logger.record("train/bc_nll", float(np.mean(bc_losses)))
+        if bc_kept:
+            self.logger.record("train/bc_kept", float(np.mean(bc_kept)))
+
+    def _reduce_q(self, q: th.Tensor) -> th.Tensor:
+        """(E, B) ensemble values -> (B,) as the actor loss sees them (``actor_q_reduction``)."""
+        return q.mean(dim=0) if self.actor_q_reduction == "mean" else q.min(dim=0).values
 
     def _demo_rows(self, batch_size: int) -> int:
         """Rows of a sampled batch that came from the demo buffer (they come first)."""
         split = getattr(self.replay_buffer, "split", None)
         return split(batch_size)[0] if split is not None else 0
+
+
+def _rows(observations, n: int):
+    """The first ``n`` rows of a batch of (Dict or array) observations."""
+    return {k: v[:n] for k, v in observations.items()} if isinstance(observations, dict) else observations[:n]

@@ -152,3 +152,30 @@ def test_bc_coef_pulls_the_actor_towards_demo_actions() -> None:
     assert results[1.0] > 0.6 > results[0.0]
     with pytest.raises(ValueError, match="bc_coef"):
         RLPD("MlpPolicy", env, bc_coef=-1.0)
+
+
+def test_q_filter_drops_bc_on_demo_actions_the_critic_rates_below_the_policy() -> None:
+    """Demos that always earn -1 while the online action earns 0: unfiltered BC still imitates them,
+    the Q-filter learns to ignore them (Nair et al. 2018)."""
+    from stable_baselines3.common.logger import configure
+
+    env = gym.make("Pendulum-v1")
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(600, 3)).astype(np.float32)
+    demo_actions = np.full((600, 1), 0.8, np.float32)
+    results, kept = {}, {}
+    for q_filter in (False, True):
+        model = RLPD("MlpPolicy", env, replay_buffer_class=DemoOnlineReplayBuffer, buffer_size=1000,
+                     learning_starts=0, batch_size=64, seed=0, bc_coef=1.0, bc_q_filter=q_filter,
+                     actor_update="every", gamma=0.5)
+        model.replay_buffer.add_demo_transitions(obs, obs, demo_actions, np.full(600, -1.0), np.zeros(600, bool))
+        for i in range(600):
+            model.replay_buffer.add(obs[i:i + 1], obs[i:i + 1], np.full((1, 1), -0.8, np.float32), np.zeros(1),
+                                    np.zeros(1), [{}])
+        model.set_logger(configure(None, [""]))
+        model.train(gradient_steps=400, batch_size=64)
+        kept[q_filter] = model.logger.name_to_value.get("train/bc_kept")
+        with th.no_grad():
+            results[q_filter] = float(model.actor(th.as_tensor(obs[:100]), deterministic=True).mean())
+    assert kept[False] is None and kept[True] < 0.2
+    assert results[True] < 0.0 < results[False]

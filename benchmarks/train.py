@@ -156,6 +156,19 @@ class PeriodicEval(BaseCallback):
         return True
 
 
+class WallBudget(BaseCallback):
+    """Stop ``learn()`` once ``clock()`` (the run's wall time, resumes included) reaches ``budget_s``."""
+
+    def __init__(self, budget_s: float, clock: Callable[[], float]) -> None:
+        super().__init__()
+        self.budget_s, self.clock = float(budget_s), clock
+        self.stopped = False
+
+    def _on_step(self) -> bool:
+        self.stopped = self.clock() >= self.budget_s
+        return not self.stopped
+
+
 class OccupancyCallback(BaseCallback):
     """TCP (x, z) in mm of every autonomous (not intervened) training step, for the occupancy figure."""
 
@@ -199,8 +212,9 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
                               "to start over")
     encoder = load_encoder() if cfg.vision else None
     env = make_env(cfg.learner, vision=cfg.vision, training=True, seed=seed, encoder=encoder,
-                   interventions=cfg.interventions)
-    eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder)
+                   interventions=cfg.interventions, image_shifts=cfg.image_shifts)
+    eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
+                        image_shifts=cfg.image_shifts)
     state: dict = {}
     if resume and (folder / "model.zip").is_file():
         model, state = resume_checkpoint(baseline_class(cfg.learner), folder, env)
@@ -212,7 +226,7 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
                 raise ValueError(f"row {cfg.row}: learner {cfg.learner} takes no demos (set demos=0)")
             env_id = env.unwrapped.spec.id.split(":")[-1]
             state["demo_transitions"] = load_scripted_demos(model, env_id, demo_root_for(env_id, ROOT / "runs"),
-                                                            cfg.demos, cfg.vision, encoder)
+                                                            cfg.demos, cfg.vision, encoder, cfg.image_shifts, seed)
     _configure_logger(model, folder)
     history: list = state.get("history", [])
     occupancy: list = [tuple(p) for p in state.get("occupancy", [])]
@@ -226,13 +240,16 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
 
     callbacks = [metrics, evaluator, OccupancyCallback(occupancy),
                  CheckpointCallback(profile.checkpoint_every, folder, extra_state=extra_state)]
+    if profile.wall_budget_s is not None:
+        callbacks.append(WallBudget(profile.wall_budget_s, evaluator.wall_time))
     remaining = profile.total_steps - model.num_timesteps
-    if remaining > 0:
+    if remaining > 0 and not (profile.wall_budget_s is not None and evaluator.wall_time() >= profile.wall_budget_s):
         model.learn(remaining, callback=callbacks, reset_num_timesteps=False, progress_bar=progress_bar)
     wall = evaluator.wall_time()
     save_checkpoint(model, folder, {**extra_state(), "wall_time_s": wall})
 
     return {"env_steps": int(model.num_timesteps), "wall_time_s": wall, "curve": history,
+            "gradient_steps": int(getattr(model, "_n_updates", 0)),
             "occupancy": occupancy, "peak_rss_mb": peak_rss_mb(),
             "final_intervention_rate": history[-1]["intervention_rate"] if history else None,
             **_time_to(history, 0.95), **final_evaluation(cfg, model, seed, profile, encoder, eval_env)}
@@ -246,7 +263,7 @@ def final_evaluation(cfg: RowConfig, model: BaseAlgorithm, seed: int, profile: P
         result["generalization"] = []
         for connector in GENERALIZATION_CONNECTORS:
             other = make_env(cfg.learner, vision=cfg.vision, connector=connector, training=False, seed=seed,
-                             encoder=encoder)
+                             encoder=encoder, image_shifts=cfg.image_shifts)
             g = evaluate(model_policy(model), other, profile.generalization_episodes, seed)
             result["generalization"].append({"connector": connector, **g})
     return result
@@ -262,7 +279,8 @@ def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT) -> dict
     if cfg.trains:
         encoder = load_encoder() if cfg.vision else None
         model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
-        eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder)
+        eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
+                            image_shifts=cfg.image_shifts)
         record.update(final_evaluation(cfg, model, seed, prof, encoder, eval_env))
     else:
         record.update({k: v for k, v in evaluate_controller(cfg, seed, prof).items() if k != "wall_time_s"})

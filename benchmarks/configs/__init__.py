@@ -1,5 +1,6 @@
 """Typed experiment configs (one dataclass per experiment family, one entry per Table-1 row)."""
 
-from benchmarks.configs.table1 import PAPER_TABLE1, PROFILES, ROWS, Profile, RowConfig, get_profile, get_row
+from benchmarks.configs.table1 import (PAPER_TABLE1, PROFILES, ROWS, VARIANTS, Profile, RowConfig, get_profile,
+                                       get_row)
 
-__all__ = ["PAPER_TABLE1", "PROFILES", "ROWS", "Profile", "RowConfig", "get_profile", "get_row"]
+__all__ = ["PAPER_TABLE1", "PROFILES", "ROWS", "VARIANTS", "Profile", "RowConfig", "get_profile", "get_row"]

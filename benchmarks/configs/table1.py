@@ -21,6 +21,8 @@ class Profile:
     :param final_eval_episodes: rollouts of the final evaluation (the table's numbers).
     :param checkpoint_every: env steps between checkpoints (model + buffers + histories).
     :param generalization_episodes: rollouts per unseen connector (SHaRe-RL rows only).
+    :param wall_budget_s: also stop training after this much wall-clock time (evaluations included);
+        ``None`` = env steps only. For comparisons at equal wall time on this machine.
     """
 
     name: str
@@ -30,11 +32,14 @@ class Profile:
     final_eval_episodes: int = 20
     checkpoint_every: int = 1000
     generalization_episodes: int = 20
+    wall_budget_s: float | None = None
 
     def __post_init__(self) -> None:
         for key in ("total_steps", "eval_every", "eval_episodes", "final_eval_episodes", "checkpoint_every"):
             if getattr(self, key) < 1:
                 raise ValueError(f"Profile.{key} must be >= 1, got {getattr(self, key)}")
+        if self.wall_budget_s is not None and not self.wall_budget_s > 0:
+            raise ValueError(f"Profile.wall_budget_s must be > 0 seconds or None, got {self.wall_budget_s}")
 
 
 PROFILES: dict[str, Profile] = {
@@ -43,6 +48,10 @@ PROFILES: dict[str, Profile] = {
     # The issue's budget: 20k env steps = 33 min of robot time at 10 Hz (the paper used 3 h).
     "paper": Profile("paper", total_steps=20_000, eval_every=2000),
     # CI end-to-end check of the pipeline only (numbers are meaningless).
+    # Algorithm choices at equal wall time (benchmarks/share_rl_variants.py): 15 min per run with
+    # 2 runs sharing the 2 cores, whatever the env steps.
+    "equal-wall": Profile("equal-wall", total_steps=20_000, eval_every=1000, generalization_episodes=0,
+                          wall_budget_s=900.0),
     "tiny": Profile("tiny", total_steps=120, eval_every=60, eval_episodes=1, final_eval_episodes=1,
                     checkpoint_every=60, generalization_episodes=1),
 }
@@ -58,6 +67,8 @@ class RowConfig:
     :param vision: wrist-camera features in the observation.
     :param demos: offline demonstrations loaded into the demo buffer (0 = none).
     :param interventions: the scripted corrective operator takes over during training.
+    :param image_shifts: shifted copies of each frame encoded for random-shift augmentation
+        (0 = off, the Table-1 rows; see :class:`share_rl_algos.vision.EncodedImageWrapper`).
     :param algo_kwargs: extra keyword arguments of the algorithm.
     :param description: one line for the Markdown table.
     """
@@ -68,6 +79,7 @@ class RowConfig:
     vision: bool = True
     demos: int = 20
     interventions: bool = True
+    image_shifts: int = 0
     algo_kwargs: dict = field(default_factory=dict)
     description: str = ""
 
@@ -101,6 +113,20 @@ _ROWS = (
 )
 ROWS: dict[str, RowConfig] = {r.row: r for r in _ROWS}
 
+#: SHaRe-RL variants outside Table 1 (issue #5: which RLPD preset, does random-shift augmentation
+#: help; does a Q-filtered BC term let the policy outpace the operator); run by
+#: ``benchmarks/share_rl_variants.py`` next to the ``SHaRe-RL`` row.
+VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
+    RowConfig("SHaRe-RL_rlpd-preset", "SHaRe-RL", algo_kwargs={"preset_name": "rlpd"},
+              description="SHaRe-RL with the RLPD paper's preset (E 10, m 2, UTD 20)"),
+    RowConfig("SHaRe-RL_hil-serl-preset", "SHaRe-RL", algo_kwargs={"preset_name": "hil-serl"},
+              description="SHaRe-RL with HIL-SERL's preset (E 2, UTD 1, gamma 0.97)"),
+    RowConfig("SHaRe-RL_shift-aug", "SHaRe-RL", image_shifts=2,
+              description="SHaRe-RL with random-shift augmentation (2 pre-encoded shifted crops per frame)"),
+    RowConfig("SHaRe-RL_q-filter-bc", "SHaRe-RL", algo_kwargs={"bc_q_filter": True},
+              description="SHaRe-RL whose BC term keeps only demo actions the critic rates above the policy's"),
+)}
+
 #: The paper's Table 1 (real robot, 3 h budget): row -> (success %, cycle time s).
 PAPER_TABLE1: dict[str, tuple[float, float]] = {
     "SAC_dense": (5, 8.7), "HIL-SERL": (65, 7.4), "SHaRe-BC": (80, 7.4), "SHaRe-RL": (100, 3.5),
@@ -110,10 +136,11 @@ PAPER_TABLE1: dict[str, tuple[float, float]] = {
 
 
 def get_row(name: str) -> RowConfig:
+    """A Table-1 row or one of the :data:`VARIANTS`."""
     try:
-        return ROWS[name]
+        return ROWS[name] if name in ROWS else VARIANTS[name]
     except KeyError:
-        raise ValueError(f"unknown Table-1 row {name!r}; valid: {list(ROWS)}") from None
+        raise ValueError(f"unknown Table-1 row {name!r}; valid: {list(ROWS) + list(VARIANTS)}") from None
 
 
 def get_profile(name: str) -> Profile:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
 from benchmarks import table1, train
-from benchmarks.configs import PAPER_TABLE1, PROFILES, ROWS, Profile, get_row
+from benchmarks.configs import PAPER_TABLE1, PROFILES, ROWS, VARIANTS, Profile, get_row
 
 # The paper's Table 1 columns (Structure, Demos, Interventions) for the learned rows.
 PAPER_COLUMNS = {
@@ -57,6 +58,31 @@ def test_a_finished_run_resumes_without_retraining_and_refuses_to_overwrite(tmp_
     redone = train.reevaluate("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path)
     assert redone["episode_success"] == first["episode_success"]  # deterministic policy, same eval seeds
     assert redone["curve"] == first["curve"] and redone["wall_time_s"] == again["wall_time_s"]
+
+
+def test_variants_stay_out_of_the_table_and_differ_from_share_rl_in_one_setting():
+    assert not set(VARIANTS) & set(ROWS)
+    base = get_row("SHaRe-RL")
+    for name, cfg in VARIANTS.items():
+        changed = {k for k, v in dataclasses.asdict(cfg).items() if v != getattr(base, k)} - {"row", "description"}
+        assert len(changed) == 1, (name, changed)
+    with pytest.raises(ValueError, match="wall_budget_s"):
+        Profile("bad", total_steps=10, eval_every=10, wall_budget_s=0)
+
+
+def test_a_wall_budget_stops_training_and_a_spent_budget_stays_spent(tmp_path):
+    profile = dataclasses.replace(PROFILES["tiny"], total_steps=100_000, eval_every=100_000, wall_budget_s=3.0)
+    cfg = get_row("SHaRe-RL_no-vision")
+    first = train.train(cfg, 0, profile, tmp_path, resume=False, progress_bar=False)
+    assert 0 < first["env_steps"] < profile.total_steps
+    assert first["wall_time_s"] >= 3.0 and first["gradient_steps"] > 0
+    again = train.train(cfg, 0, profile, tmp_path, resume=True, progress_bar=False)
+    assert again["env_steps"] == first["env_steps"]
+
+
+def test_shift_augmentation_variant_runs_with_shifted_demo_features(tmp_path):
+    result = train.run("SHaRe-RL_shift-aug", seed=0, profile="tiny", root=tmp_path, threads=1)
+    assert result["env_steps"] == PROFILES["tiny"].total_steps and result["config"]["image_shifts"] == 2
 
 
 def test_failed_rollouts_count_as_timeouts():

@@ -1,0 +1,118 @@
+"""Which RLPD preset, and does random-shift augmentation help? SHaRe-RL variants at equal wall time.
+
+Issue #5 asks for the default preset to be the one that wins at equal wall time on 2 CPU cores,
+and for the effect of the paper's random-shift augmentation in a form that fits the CPU budget.
+Each arm is the Table-1 ``SHaRe-RL`` row (HanDD-AMP, vision, 20 demos, scripted interventions,
+BC term) with one setting changed (:data:`benchmarks.configs.VARIANTS`), trained for the
+``equal-wall`` profile's 15 min of wall time (two runs sharing the two cores, as in the table) and
+scored by the same final evaluation (20 deterministic rollouts without interventions).
+
+    python -m benchmarks.share_rl_variants [--seeds 0 1] [--jobs 2]   # runs, then collects
+    python -m benchmarks.share_rl_variants --collect                  # collect finished runs only
+
+Writes ``benchmarks/results/share_rl_variants.json`` (records: ``variant``, ``preset``,
+``image_shifts``, ``seed``, ``env_steps``, ``gradient_steps``, ``wall_time_s``, ``success_rate``,
+``cycle_time_s``, ``curve``) and ``share_rl_variants.png``. Runs live in
+``runs/table1/equal-wall/<variant>/s<seed>/`` and resume like every Table-1 run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from benchmarks._results import RESULTS_DIR, merge_results  # noqa: E402
+from benchmarks.configs import VARIANTS, get_row  # noqa: E402
+from benchmarks.table1 import load_results, run_all, sem  # noqa: E402
+from benchmarks.train import RUN_ROOT  # noqa: E402
+from share_rl_algos.rlpd.presets import DEFAULT_PRESET  # noqa: E402
+
+PROFILE = "equal-wall"
+ARMS = ["SHaRe-RL", *VARIANTS]
+FIELDS = ("seed", "profile", "env_steps", "gradient_steps", "wall_time_s", "success_rate", "cycle_time_s",
+          "cycle_time_success_s", "final_intervention_rate", "peak_rss_mb", "episodes", "jobs", "curve")
+
+
+def record(result: dict) -> dict:
+    cfg = get_row(result["row"])
+    return {"variant": result["row"], "preset": cfg.algo_kwargs.get("preset_name", DEFAULT_PRESET),
+            "image_shifts": cfg.image_shifts, **{k: result.get(k) for k in FIELDS}}
+
+
+def summary(records: list[dict]) -> str:
+    lines = ["| Variant | Preset | Shifts | Success [%] | Time [s] | Env steps | Gradient steps | Seeds |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for arm in ARMS:
+        rs = [r for r in records if r["variant"] == arm]
+        if not rs:
+            continue
+        succ = [100 * r["success_rate"] for r in rs]
+        lines.append(f"| {arm} | {rs[0]['preset']} | {rs[0]['image_shifts']} | {np.mean(succ):.0f} ± {sem(succ):.0f} | "
+                     f"{np.mean([r['cycle_time_s'] for r in rs]):.1f} | {np.mean([r['env_steps'] for r in rs]):.0f} | "
+                     f"{np.mean([r['gradient_steps'] or 0 for r in rs]):.0f} | {len(rs)} |")
+    return "\n".join(lines)
+
+
+def figure(records: list[dict], out: Path) -> Path:
+    fig, (ax_curve, ax_final) = plt.subplots(1, 2, figsize=(13, 4.5))
+    names = [a for a in ARMS if any(r["variant"] == a for r in records)]
+    for arm in names:
+        rs = [r for r in records if r["variant"] == arm]
+        line = None
+        for r in rs:
+            wall = [h["wall_time_s"] / 60 for h in r["curve"]]
+            line, = ax_curve.plot(wall, [h["success_rate"] for h in r["curve"]], marker="o", ms=3,
+                                  color=None if line is None else line.get_color(),
+                                  label=arm if r is rs[0] else None, alpha=0.8)
+    ax_curve.set_xlabel("wall time [min] (2 runs sharing 2 cores)")
+    ax_curve.set_ylabel("periodic eval success (10 rollouts)")
+    ax_curve.grid(alpha=0.3)
+    ax_curve.legend(fontsize=8)
+    means = [np.mean([100 * r["success_rate"] for r in records if r["variant"] == a]) for a in names]
+    sems = [sem([100 * r["success_rate"] for r in records if r["variant"] == a]) for a in names]
+    ax_final.bar(range(len(names)), means, yerr=sems, capsize=4, color="tab:blue", alpha=0.7)
+    for i, a in enumerate(names):
+        ax_final.scatter([i] * sum(r["variant"] == a for r in records),
+                         [100 * r["success_rate"] for r in records if r["variant"] == a], color="k", zorder=3, s=12)
+    ax_final.set_xticks(range(len(names)), [n.replace("SHaRe-RL_", "") for n in names], rotation=15)
+    ax_final.set_ylabel("final success [%] (20 rollouts)")
+    ax_final.set_ylim(0, 105)
+    fig.suptitle("SHaRe-RL variants at equal wall time (15 min of training per run)")
+    fig.tight_layout()
+    path = out / "share_rl_variants.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--arms", nargs="+", default=ARMS, choices=ARMS)
+    parser.add_argument("--profile", default=PROFILE, help="the budget (default: equal-wall; tiny to smoke-test)")
+    parser.add_argument("--collect", action="store_true")
+    parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
+    parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
+    args = parser.parse_args(argv)
+    failed = [] if args.collect else run_all(args.arms, args.seeds, args.profile, args.jobs, args.run_root)
+    records = [record(r) for r in load_results(args.profile, args.run_root) if r["row"] in ARMS]
+    if not records:
+        parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
+    records = merge_results("share_rl_variants", records, lambda r: True, args.results_dir)
+    print(summary(records))
+    print("wrote", args.results_dir / "share_rl_variants.json", figure(records, args.results_dir))
+    if failed:
+        print(f"share_rl_variants: {len(failed)} run(s) failed: {failed}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

@@ -65,14 +65,16 @@ def figure(records: list[dict], out: Path) -> Path:
     names = [a for a in ARMS if any(r["variant"] == a for r in records)]
     for arm in names:
         rs = [r for r in records if r["variant"] == arm]
-        line = None
+        color = f"C{ARMS.index(arm)}"
         for r in rs:
             wall = [h["wall_time_s"] / 60 for h in r["curve"]]
-            line, = ax_curve.plot(wall, [h["success_rate"] for h in r["curve"]], marker="o", ms=3,
-                                  color=None if line is None else line.get_color(),
-                                  label=arm if r is rs[0] else None, alpha=0.8)
+            ax_curve.plot(wall, [h["success_rate"] for h in r["curve"]], marker="o", ms=3, color=color, alpha=0.8,
+                          label=arm if r is rs[0] else None)
+            # the final 20-rollout evaluation at the end of the budget (arms that never reach
+            # eval_every env steps, like the UTD-20 preset, only have this point)
+            ax_curve.scatter([r["wall_time_s"] / 60], [r["success_rate"]], marker="*", s=90, color=color, zorder=3)
     ax_curve.set_xlabel("wall time [min] (2 runs sharing 2 cores)")
-    ax_curve.set_ylabel("periodic eval success (10 rollouts)")
+    ax_curve.set_ylabel("eval success (10 rollouts; star: final, 20)")
     ax_curve.grid(alpha=0.3)
     ax_curve.legend(fontsize=8)
     means = [np.mean([100 * r["success_rate"] for r in records if r["variant"] == a]) for a in names]

@@ -29,7 +29,9 @@ Fault tolerance: whole episodes only
     its last step arrives (:class:`~.assembler.EpisodeAssembler`). When an actor dies mid-episode,
     its staged steps are discarded (counted in ``distributed/discarded_steps``), Ray restarts the
     process (a new incarnation, fresh episodes), the learner handshakes again, pushes the weights and
-    keeps training on the other actors meanwhile. The buffer never holds half an episode. Checkpoints
+    keeps training on the other actors meanwhile; an actor that answers no request for
+    ``stall_timeout_s`` (stuck in ``env.step``) is killed and restarted the same way. The buffer
+    never holds half an episode. Checkpoints
     (:func:`~share_rl_algos.common.callbacks.save_checkpoint`: model + both buffers + counters,
     atomic) are taken every ``checkpoint_every`` committed steps; a restarted learner
     (:meth:`DistributedTrainer.from_checkpoint`) resumes from the last one, and actors with the same

@@ -21,7 +21,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 
-from share_rl_algos.distributed.protocol import check_compatible, handshake_info
+from share_rl_algos.distributed.protocol import CHUNK_KEYS, check_compatible, handshake_info
 
 EnvFactory = Union[str, Callable[[], gym.Env]]
 
@@ -57,6 +57,13 @@ def acting_module(policy: th.nn.Module) -> th.nn.Module:
     (SAC, TD3, RLPD) when there is one, else the whole policy."""
     actor = getattr(policy, "actor", None)
     return actor if isinstance(actor, th.nn.Module) else policy
+
+
+def _copy(obs):
+    """A private copy of an observation (envs may reuse their observation buffers)."""
+    if isinstance(obs, dict):
+        return {k: np.array(v, copy=True) for k, v in obs.items()}
+    return np.array(obs, copy=True)
 
 
 def _stack(rows: list) -> np.ndarray | dict[str, np.ndarray]:
@@ -111,6 +118,7 @@ class RolloutActor:
         self._t = [0] * len(self.envs)
         self._obs: list[Any] = [None] * len(self.envs)
         self._next_episode = 0
+        self._cursor = 0  # next env slot to step; kept across chunks so every env steps
 
     # ------------------------------------------------------------------ protocol
 
@@ -148,13 +156,13 @@ class RolloutActor:
         if self.session == 0:
             raise RuntimeError(f"actor {self.actor_index} is not connected to a learner (call connect first)")
         start = time.perf_counter()
-        cols: dict[str, list] = {k: [] for k in ("obs", "next_obs", "buffer_actions", "rewards", "dones", "infos",
-                                                 "slot", "episode", "t", "policy_version")}
-        for k in range(int(n_steps)):
-            j = k % len(self.envs)
+        cols: dict[str, list] = {k: [] for k in CHUNK_KEYS}
+        for _ in range(int(n_steps)):
+            j, self._cursor = self._cursor, (self._cursor + 1) % len(self.envs)
             env, obs = self.envs[j], self._obs[j]
             action, buffer_action = self._act(j, obs, random_actions)
             next_obs, reward, terminated, truncated, info = env.step(action)
+            next_obs = _copy(next_obs)
             done = bool(terminated or truncated)
             info = dict(info)
             info["TimeLimit.truncated"] = bool(truncated and not terminated)  # SB3's VecEnv convention
@@ -187,13 +195,15 @@ class RolloutActor:
                 "busy_s": self.busy_s}
 
     def close(self) -> None:
+        """Close the envs (the learner asks before it stops the actor)."""
         for env in self.envs:
             env.close()
 
     # ------------------------------------------------------------------ internals
 
     def _reset(self, j: int, seed: int | None = None) -> None:
-        self._obs[j], _ = self.envs[j].reset(seed=seed)
+        obs, _ = self.envs[j].reset(seed=seed)
+        self._obs[j] = _copy(obs)
         self._episode[j], self._t[j] = self._next_episode, 0
         self._next_episode += 1
 

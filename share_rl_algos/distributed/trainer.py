@@ -9,11 +9,13 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import MaybeCallback, TrainFrequencyUnit
 from stable_baselines3.common.vec_env import VecTransposeImage, unwrap_vec_wrapper
@@ -27,6 +29,16 @@ from share_rl_algos.distributed.protocol import ProtocolMismatchError, handshake
 
 UPDATE_MODES = ("utd", "async")
 RECONNECT_DELAY_S = 0.5  # between handshake attempts with a restarting actor
+WAIT_S = 30.0  # longest wait for a request when there is nothing else to do
+
+
+def _resumed_seed(seed: int, num_timesteps: int) -> int:
+    """The actors' base seed of a run resumed at ``num_timesteps``: new streams, not the first run's.
+
+    Hashed rather than ``seed + num_timesteps``: the actors add ``1000 * actor_index + slot``, so a
+    plain offset of a multiple of 1000 would replay another actor's episodes.
+    """
+    return int(np.random.SeedSequence([seed, num_timesteps]).generate_state(1)[0] % 2**31)
 
 
 def _actor_errors(ray) -> tuple[type[BaseException], ...]:
@@ -54,8 +66,9 @@ class DistributedTrainer:
     :param model: an SB3 off-policy model (RLPD, SAC, HILSAC, TD3, ...) built on one local env of the
         same spaces (the learner never steps it; ``n_envs`` must be 1). Its replay buffer
         (e.g. :class:`~share_rl_algos.common.buffers.DemoOnlineReplayBuffer` with intervention
-        routing), ``learning_starts``, ``train_freq``, ``gradient_steps`` and ``batch_size`` apply as in
-        ``model.learn``.
+        routing), ``learning_starts``, ``train_freq``, ``gradient_steps``, ``batch_size`` and
+        ``action_noise`` (sent to the actors) apply as in ``model.learn``. Models that explore in
+        ``model.predict`` (DQN's epsilon-greedy) are refused.
     :param env_factories: one entry per actor: a factory (callable or Gymnasium id) or a list of
         factories (an actor owning several envs). Factories must be picklable.
     :param address: ``None`` for a local Ray instance, else a cluster address (``"host:port"``,
@@ -81,6 +94,8 @@ class DistributedTrainer:
     :param deterministic: actors act with the policy mean.
     :param policy_version: first version number (resumed runs continue their counter).
     :param start_timeout_s: how long to wait for all actors to start and answer the handshake.
+    :param stall_timeout_s: an actor that answers none of its requests for this long (stuck in
+        ``env.step``) is killed and restarted like a crashed one (``None``: wait forever).
     :param verbose: 1 prints actor restarts and broadcasts.
     """
 
@@ -91,9 +106,13 @@ class DistributedTrainer:
                  checkpoint_path: str | Path | None = None, checkpoint_every: int | None = None,
                  max_actor_restarts: int = 10, actor_num_cpus: float = 1.0, name: str = "share_rl",
                  detached: bool = False, seed: int | None = 0, deterministic: bool = False, policy_version: int = 0,
-                 start_timeout_s: float = 120.0, verbose: int = 0) -> None:
+                 start_timeout_s: float = 120.0, stall_timeout_s: float | None = 300.0, verbose: int = 0) -> None:
         if not isinstance(model, OffPolicyAlgorithm):
             raise TypeError(f"distributed training needs an SB3 off-policy algorithm, got {type(model).__name__}")
+        if type(model).predict is not BaseAlgorithm.predict:
+            raise TypeError(f"{type(model).__name__} explores in model.predict (e.g. DQN's epsilon-greedy), which the "
+                            "rollout actors do not run (they act with policy.predict + action_noise): use a policy "
+                            "that explores by itself (SAC, TD3, RLPD, ...)")
         if model.n_envs != 1:
             raise ValueError(f"build the learner's model on one env (n_envs=1), got n_envs={model.n_envs}: "
                              "parallelism comes from the actors")
@@ -107,6 +126,8 @@ class DistributedTrainer:
             raise ValueError(f"chunk_steps and max_inflight must be >= 1, got {chunk_steps}, {max_inflight}")
         if checkpoint_every is not None and checkpoint_every < 1:
             raise ValueError(f"checkpoint_every must be >= 1, got {checkpoint_every}")
+        if stall_timeout_s is not None and stall_timeout_s <= 0:
+            raise ValueError(f"stall_timeout_s must be > 0 or None, got {stall_timeout_s}")
         self.model = model
         self.factories = [list(f) if isinstance(f, (list, tuple)) else [f] for f in env_factories]
         self.address, self.num_cpus = address, num_cpus
@@ -118,6 +139,7 @@ class DistributedTrainer:
         self.max_actor_restarts, self.actor_num_cpus = int(max_actor_restarts), float(actor_num_cpus)
         self.name, self.detached, self.seed, self.deterministic = name, bool(detached), seed, bool(deterministic)
         self.start_timeout_s, self.verbose = float(start_timeout_s), int(verbose)
+        self.stall_timeout_s = None if stall_timeout_s is None else float(stall_timeout_s)
         self.policy_version = int(policy_version)
         self.assembler = EpisodeAssembler()
         self.actors: list[Any] = []
@@ -128,6 +150,7 @@ class DistributedTrainer:
         self.history: list[dict[str, Any]] = []  # one entry per committed episode: actor, incarnation, length
         self._pending: dict[Any, tuple[str, int]] = {}
         self._reconnect_at: dict[int, float] = {}  # actor -> when to try the handshake again
+        self._answered_at: list[float] = []  # actor -> last answer (or first request after an idle spell)
         self._sent_version: list[int] = []
         self._weights_ref = None
         self._snapshot_updates = -1
@@ -146,13 +169,20 @@ class DistributedTrainer:
                         env_factories: Sequence[EnvFactory | Sequence[EnvFactory]], **kwargs: Any):
         """A trainer on the model and buffers of a :func:`save_checkpoint` folder (a restarted learner).
 
-        The policy-version counter continues from the checkpoint; continue with
-        ``trainer.learn(remaining, reset_num_timesteps=False)``. Returns ``(trainer, state)``.
+        The policy-version counter and the distributed counters continue from the checkpoint, and
+        new actors get a seed derived from ``seed`` and the step count (so they do not replay the
+        first run's episodes); continue with ``trainer.learn(remaining, reset_num_timesteps=False)``.
+        Returns ``(trainer, state)``.
         """
         model, state = resume_checkpoint(algorithm, path, env)
         kwargs.setdefault("policy_version", int(state.get("policy_version", 0)))
         kwargs.setdefault("checkpoint_path", path)
-        return cls(model, env_factories, **kwargs), state
+        seed = kwargs.get("seed", 0)
+        if seed is not None and model.num_timesteps > 0:
+            kwargs["seed"] = _resumed_seed(seed, model.num_timesteps)
+        trainer = cls(model, env_factories, **kwargs)
+        trainer._restore(state.get("distributed", {}))
+        return trainer, state
 
     def start(self) -> None:
         """Connect to Ray, create (or find) the actors, handshake with each and push the weights."""
@@ -170,11 +200,13 @@ class DistributedTrainer:
                            max_task_retries=0, num_cpus=self.actor_num_cpus)
             if self.detached:
                 options["lifetime"] = "detached"
-            self.actors.append(remote_cls.options(**options).remote(factories, recipe, i, self.seed, self.deterministic))
+            self.actors.append(remote_cls.options(**options).remote(factories, recipe, i, self.seed, self.deterministic,
+                                                                    self.model.action_noise))
         self.alive = [True] * n
-        self.incarnations = [[] for _ in range(n)]
+        self.incarnations = [self.incarnations[i] if i < len(self.incarnations) else [] for i in range(n)]
         self.actor_versions = [-1] * n
         self._sent_version = [-1] * n
+        self._answered_at = [time.monotonic()] * n
         refs = [self._submit_connect(i) for i in range(n)]
         try:
             ready, _ = ray.wait(refs, num_returns=n, timeout=self.start_timeout_s)
@@ -194,11 +226,14 @@ class DistributedTrainer:
     def close(self, kill_actors: bool = True, timeout_s: float = 10.0) -> None:
         """Stop (by default) the actors; with ``kill_actors=False`` they stay for a new learner to reconnect.
 
-        Waits (up to ``timeout_s``) until Ray has released the actor names, so that a new trainer
-        with the same ``name`` starts fresh actors instead of finding dying ones.
+        Asks the actors to close their envs (waiting up to ``timeout_s``), kills them, then waits (up
+        to ``timeout_s`` again) until Ray has released the actor names, so that a new trainer with
+        the same ``name`` starts fresh actors instead of finding dying ones.
         """
         ray = self._ray
-        if ray is not None and kill_actors:
+        if ray is not None and kill_actors and self.actors:
+            closing = [actor.close.remote() for actor in self.actors]
+            ray.wait(closing, num_returns=len(closing), timeout=timeout_s)  # a dead actor's ref is ready too
             for actor in self.actors:
                 ray.kill(actor, no_restart=True)
             deadline = time.monotonic() + timeout_s
@@ -210,6 +245,7 @@ class DistributedTrainer:
                         break
                     time.sleep(0.05)
         self._pending.clear()
+        self._reconnect_at.clear()
         self.actors, self._started = [], False
 
     def __enter__(self) -> DistributedTrainer:
@@ -231,9 +267,10 @@ class DistributedTrainer:
         """
         self.start()
         model = self.model
-        total, callback = model._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
+        total_timesteps, callback = model._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name,
+                                                       progress_bar)
         callback.on_training_start(locals(), globals())
-        self._total, self._callback, self._log_interval = total, callback, log_interval
+        self._total, self._callback, self._log_interval = total_timesteps, callback, log_interval
         self._last_checkpoint = model.num_timesteps
         self._start_time = time.perf_counter()
         self._start_steps = model.num_timesteps
@@ -241,10 +278,12 @@ class DistributedTrainer:
         for i in range(len(self.actors)):
             self._fill(i)
         keep_going = True
-        while keep_going and model.num_timesteps < total:
+        while keep_going and model.num_timesteps < total_timesteps:
             self._reconnect_due()
+            self._kill_stalled()
             can_train = self.updates == "async" and self._past_learning_starts()
-            timeout = 0 if can_train else (RECONNECT_DELAY_S if self._reconnect_at else 30.0)
+            timeout = 0 if can_train else (RECONNECT_DELAY_S if self._reconnect_at else
+                                           min(WAIT_S, self.stall_timeout_s or WAIT_S))
             for ref in self._ready(timeout):
                 keep_going = self._handle(ref) and keep_going
             if can_train and keep_going:
@@ -264,8 +303,9 @@ class DistributedTrainer:
         path = Path(path) if path is not None else self.checkpoint_path
         if path is None:
             raise ValueError("no checkpoint path: pass one or set checkpoint_path")
-        return save_checkpoint(self.model, path, {"policy_version": self.policy_version,
-                                                  "distributed": self.stats()})
+        distributed = {**self.stats(), "incarnations": self.incarnations, "steps_since_train": self._steps_since_train,
+                       "episodes_since_train": self._episodes_since_train}
+        return save_checkpoint(self.model, path, {"policy_version": self.policy_version, "distributed": distributed})
 
     def stats(self) -> dict[str, Any]:
         """Counters: policy version, actors alive, restarts, committed / discarded steps and episodes."""
@@ -278,11 +318,27 @@ class DistributedTrainer:
                 "inflight_requests": sum(1 for kind, _ in self._pending.values() if kind == "collect"),
                 "actor_policy_versions": list(self.actor_versions)}
 
+    def _restore(self, saved: dict[str, Any]) -> None:
+        """Continue the counters of a :meth:`save` (``state["distributed"]``) in this new trainer."""
+        a = self.assembler
+        for key in ("committed_steps", "committed_episodes", "discarded_steps", "discarded_episodes"):
+            setattr(a, key, int(saved.get(key, 0)))
+        self.failures = int(saved.get("actor_failures", 0))
+        self.incarnations = [list(x) for x in saved.get("incarnations", [])]
+        self._steps_since_train = int(saved.get("steps_since_train", 0))
+        self._episodes_since_train = int(saved.get("episodes_since_train", 0))
+
     # ------------------------------------------------------------------ requests
 
     def _submit(self, i: int, kind: str, ref) -> Any:
+        if not any(j == i for _, j in self._pending.values()):  # idle until now: the stall clock starts here
+            self._answered_at[i] = time.monotonic()
         self._pending[ref] = (kind, i)
         return ref
+
+    def _connecting(self, i: int) -> bool:
+        """A handshake with actor ``i`` is pending."""
+        return any(k == "connect" and j == i for k, j in self._pending.values())
 
     def _submit_connect(self, i: int):
         learner = handshake_info()
@@ -290,7 +346,7 @@ class DistributedTrainer:
         return self._submit(i, "connect", self.actors[i].connect.remote(learner, space, self.model.action_space))
 
     def _fill(self, i: int) -> None:
-        if not self.alive[i] or any(k == "connect" and j == i for k, j in self._pending.values()):
+        if not self.alive[i] or self._connecting(i):
             return
         inflight = sum(1 for kind, j in self._pending.values() if kind == "collect" and j == i)
         random_actions = self.model.num_timesteps < self.model.learning_starts and not (
@@ -345,6 +401,7 @@ class DistributedTrainer:
         except _actor_errors(ray) as err:
             self._on_failure(i, kind, err)
             return True
+        self._answered_at[i] = time.monotonic()
         if kind == "connect":
             self._on_connected(i, result)
             self._fill(i)
@@ -378,7 +435,7 @@ class DistributedTrainer:
             for ref in [r for r, (_, j) in self._pending.items() if j == i]:
                 del self._pending[ref]
             return
-        if i not in self._reconnect_at and not any(k == "connect" and j == i for k, j in self._pending.values()):
+        if i not in self._reconnect_at and not self._connecting(i):
             if self.verbose and kind != "connect":
                 print(f"[distributed] actor {i} failed ({err.__class__.__name__}); reconnecting", flush=True)
             self._reconnect_at[i] = time.monotonic() + RECONNECT_DELAY_S
@@ -388,6 +445,25 @@ class DistributedTrainer:
         for i in [i for i, at in self._reconnect_at.items() if at <= now]:
             del self._reconnect_at[i]
             self._submit_connect(i)
+
+    def _kill_stalled(self) -> None:
+        """Kill (for a Ray restart) every actor that answered none of its requests for ``stall_timeout_s``;
+        its failing requests then take the usual failure path (partial episodes discarded, reconnect)."""
+        if self.stall_timeout_s is None:
+            return
+        now = time.monotonic()
+        for i, at in enumerate(self._answered_at):
+            if not self.alive[i] or now - at <= self.stall_timeout_s:
+                continue
+            refs = [r for r, (_, j) in self._pending.items() if j == i]
+            if not refs or self._ray.wait(refs, num_returns=1, timeout=0)[0]:  # idle, or answered but not yet handled
+                continue
+            warnings.warn(f"actor {i} ({self.name}-actor-{i}) answered no request for {now - at:.0f} s "
+                          f"(stall_timeout_s={self.stall_timeout_s:g}, stuck in env.step?); killing it for a restart",
+                          RuntimeWarning, stacklevel=2)
+            self._answered_at[i] = now  # one kill per stall period while Ray restarts it
+            self.assembler.discard_actor(i)
+            self._ray.kill(self.actors[i], no_restart=False)
 
     # ------------------------------------------------------------------ storing and training
 
@@ -504,7 +580,7 @@ class DistributedTrainer:
             return
         self._last_broadcast = time.monotonic()
         for i in range(len(self.actors)):
-            if not any(k == "connect" and j == i for k, j in self._pending.values()):
+            if not self._connecting(i):
                 self._push(i)
 
     def _maybe_checkpoint(self) -> None:

@@ -17,24 +17,34 @@ EXECUTED = 1.5  # what the fake operator executes on intervened steps (env units
 
 
 class TaggedEnv(gym.Env):
-    """obs = (actor tag, episode uid, t); episodes last ``length`` steps (odd uids end by truncation).
+    """obs = (actor tag, episode uid, t); episodes last ``length`` steps (odd uids end by truncation:
+    every other episode of an env).
 
     A fake operator intervenes on steps with ``t % 3 == 1``: ``info["intervention"]`` and
     ``info["executed_action"]`` follow the :class:`~share_rl_envs.hil.InterventionWrapper` contract.
+    ``reuse_obs`` returns the same array from every ``reset``/``step``, overwritten in place (as
+    envs with preallocated observation buffers do).
     """
 
-    def __init__(self, tag: float = 0.0, length: int = 23, step_sleep_s: float = 0.0) -> None:
+    def __init__(self, tag: float = 0.0, length: int = 23, step_sleep_s: float = 0.0, reuse_obs: bool = False) -> None:
         self.observation_space = spaces.Box(-np.inf, np.inf, (3,), np.float32)
         self.action_space = spaces.Box(-2.0, 2.0, (1,), np.float32)
         self.tag, self.length, self.step_sleep_s = float(tag), int(length), float(step_sleep_s)
-        self._uid, self._t, self._interventions = 0.0, 0, 0
+        self._uid, self._t, self._interventions, self._resets = 0.0, 0, 0, 0
+        self._buffer = np.zeros(3, np.float32) if reuse_obs else None
 
     def _obs(self) -> np.ndarray:
-        return np.array([self.tag, self._uid, self._t], dtype=np.float32)
+        obs = np.array([self.tag, self._uid, self._t], dtype=np.float32)
+        if self._buffer is None:
+            return obs
+        self._buffer[:] = obs
+        return self._buffer
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        self._uid = float(int.from_bytes(os.urandom(3), "little"))  # unique across actor restarts
+        # random (unique across actor restarts; < 2**24, exact in float32), odd on every other reset
+        self._uid = float((int.from_bytes(os.urandom(3), "little") & ~1) | self._resets % 2)
+        self._resets += 1
         self._t = self._interventions = 0
         return self._obs(), {}
 
@@ -57,5 +67,5 @@ class TaggedEnv(gym.Env):
         return self._obs(), float(terminated), terminated, truncated, info
 
 
-def tagged_env(tag: float, length: int = 23, step_sleep_s: float = 0.0) -> gym.Env:
-    return TaggedEnv(tag, length, step_sleep_s)
+def tagged_env(tag: float, length: int = 23, step_sleep_s: float = 0.0, reuse_obs: bool = False) -> gym.Env:
+    return TaggedEnv(tag, length, step_sleep_s, reuse_obs)

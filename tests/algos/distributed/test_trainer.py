@@ -10,15 +10,18 @@ import cloudpickle
 import numpy as np
 import pytest
 import torch as th
+from stable_baselines3 import DQN, TD3
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.noise import NormalActionNoise
 
 from share_rl_algos import HILSAC, RLPD, DemoOnlineReplayBuffer
 from share_rl_algos.common.callbacks import TaskMetricsCallback
 from share_rl_algos.common.interventions import executed_buffer_actions
-from share_rl_algos.distributed import (ClusterUnreachableError, DistributedTrainer, ProtocolMismatchError, connect,
-                                        learn_distributed)
+from share_rl_algos.distributed import (ClusterUnreachableError, DistributedTrainer, ProtocolMismatchError,
+                                        RolloutActor, connect, learn_distributed)
 from share_rl_algos.distributed import trainer as trainer_module
+from share_rl_algos.distributed.protocol import handshake_info
 from tests.algos.distributed import fakes
 
 ray = pytest.importorskip("ray")
@@ -37,8 +40,8 @@ def local_ray():
     th.set_num_threads(threads)
 
 
-def factories(n: int = 2, step_sleep_s: float = 0.0) -> list:
-    return [functools.partial(fakes.tagged_env, float(i), LENGTH, step_sleep_s) for i in range(n)]
+def factories(n: int = 2, step_sleep_s: float = 0.0, reuse_obs: bool = False) -> list:
+    return [functools.partial(fakes.tagged_env, float(i), LENGTH, step_sleep_s, reuse_obs) for i in range(n)]
 
 
 def make_model(routing: str = "online+demo", learning_starts: int = 10_000, algo=RLPD, **kwargs):
@@ -131,17 +134,18 @@ def test_weight_broadcast_reaches_actors_and_logs(tmp_path) -> None:
     spy, metrics = VersionSpy(), TaskMetricsCallback()
     trainer = DistributedTrainer(model, factories(), chunk_steps=5, broadcast_period_s=0.2, name="broadcast",
                                  actor_num_cpus=0.5)
+    before = [p.detach().clone() for p in model.policy.parameters()]
     try:
         trainer.learn(400, callback=[spy, metrics], log_interval=2)
         actor_stats = [ray.get(a.stats.remote()) for a in trainer.actors]
-        before = [p.detach().clone() for p in model.actor.parameters()]
     finally:
         trainer.close()
     assert trainer.policy_version > 0
     assert spy.versions[0] == 0 and max(spy.versions) > 0
     assert all(b >= a for a, b in zip(spy.versions[:LENGTH], spy.versions[1:LENGTH])), "versions never go back within an episode"
     assert all(0 < s["policy_version"] <= trainer.policy_version for s in actor_stats)
-    assert len(before) > 0 and model._n_updates > 0
+    # training changed the learner's weights (the critic: the fake obs, uids up to 2**24, saturate the actor)
+    assert model._n_updates > 0 and any(not th.equal(b, p) for b, p in zip(before, model.policy.parameters()))
     log = (tmp_path / "progress.csv").read_text().splitlines()[0].split(",")
     for key in ("distributed/policy_version", "distributed/actor_policy_version_min", "rollout/success_rate",
                 "rollout/intervention_rate", "rollout/cycle_time_s", "train/critic_loss", "time/episodes"):
@@ -217,10 +221,78 @@ def test_learner_restart_resumes_from_checkpoint_and_actors_reconnect(tmp_path) 
     assert [s["pid"] for s in stats] == pids, "the same actor processes reconnected"
     assert all(s["session"] == 2 for s in stats)
     assert resumed.num_timesteps >= saved[0] + 60 and resumed.replay_buffer.online_size == resumed.num_timesteps
-    assert second.policy_version >= saved[3]
+    assert saved[3] > 0 and second.policy_version > saved[3], "the version counter continues past the checkpoint's"
+    # the counters continue too: the same incarnations (no restart), committed steps of both runs
+    assert second.incarnations == first.incarnations and second.stats()["actor_restarts"] == 0
+    assert second.stats()["committed_steps"] == resumed.num_timesteps
     groups = episodes_in(stored(resumed.replay_buffer.online)[0])
     assert all(sorted(ts) == list(range(LENGTH)) for ts in groups.values())
     del handles
+
+
+@pytest.fixture(scope="module")
+def online_buffer(local_ray):
+    """The online buffer after two actors, whose envs reuse their observation arrays, sent 2 episodes each."""
+    model = make_model("online")
+    trainer = DistributedTrainer(model, factories(reuse_obs=True), chunk_steps=5, name="buffer", actor_num_cpus=0.5)
+    try:
+        trainer.learn(50_000, callback=UntilEachActorSent(trainer, episodes=2))
+    finally:
+        trainer.close()
+    return model.replay_buffer.online
+
+
+def test_truncated_episodes_are_stored_as_timeouts_not_terminals(online_buffer) -> None:
+    n = online_buffer.size()
+    obs = online_buffer.observations[:n, 0]
+    last = obs[:, 2] == LENGTH - 1
+    truncated = last & (obs[:, 1] % 2 == 1)  # the fake env truncates odd uids
+    assert truncated.any() and (last & ~truncated).any(), "both episode ends occurred"
+    np.testing.assert_array_equal(online_buffer.timeouts[:n, 0], truncated)
+    # what the TD target sees: terminal only where the env terminated
+    dones = online_buffer._get_samples(np.arange(n)).dones.cpu().numpy()[:, 0]
+    np.testing.assert_array_equal(dones, last & ~truncated)
+
+
+def test_next_obs_is_the_following_obs_within_an_episode(online_buffer) -> None:
+    n = online_buffer.size()
+    obs, next_obs = online_buffer.observations[:n, 0], online_buffer.next_observations[:n, 0]
+    row = {tuple(o): r for r, o in enumerate(obs)}
+    assert len(row) == n, "every (tag, uid, t) is stored once"
+    following = [r for r, (_, _, t) in enumerate(obs) if t < LENGTH - 1]
+    assert len(following) == n - n // LENGTH
+    for r in following:
+        tag, uid, t = obs[r]
+        np.testing.assert_array_equal(next_obs[r], obs[row[(tag, uid, t + 1)]])
+    np.testing.assert_array_equal(next_obs[obs[:, 2] == LENGTH - 1, 2], LENGTH)  # the terminal observations
+
+
+def test_multi_env_actor_with_small_chunks_steps_every_env() -> None:
+    model = make_model()
+    actor = RolloutActor([functools.partial(fakes.tagged_env, float(j), LENGTH) for j in range(3)], model.policy)
+    actor.connect(handshake_info(), model.observation_space, model.action_space)
+    chunks = [actor.collect(2) for _ in range(3)]  # 6 steps, 2 per chunk, 3 envs
+    actor.close()
+    slots = np.concatenate([c["slot"] for c in chunks])
+    assert sorted(slots.tolist()) == [0, 0, 1, 1, 2, 2]
+    np.testing.assert_array_equal(np.concatenate([c["obs"][:, 0] for c in chunks]), slots)  # slot j is env j
+    np.testing.assert_array_equal(np.concatenate([c["t"] for c in chunks]), [0, 0, 0, 1, 1, 1])
+
+
+def test_actors_explore_with_the_models_action_noise() -> None:
+    noise = NormalActionNoise(np.zeros(1), np.full(1, 0.3))
+    model = TD3("MlpPolicy", fakes.TaggedEnv(-1.0, LENGTH), buffer_size=1_000, learning_starts=0, gradient_steps=0,
+                action_noise=noise, policy_kwargs={"net_arch": [32, 32]}, seed=0)  # no training: fixed weights
+    trainer = DistributedTrainer(model, factories(1), chunk_steps=5, name="noise", actor_num_cpus=0.5)
+    try:
+        trainer.learn(2 * LENGTH)
+    finally:
+        trainer.close()
+    n = model.replay_buffer.size()
+    obs, actions = model.replay_buffer.observations[:n, 0], model.replay_buffer.actions[:n, 0]
+    greedy = model.policy.scale_action(model.predict(obs, deterministic=True)[0])[:, 0]
+    taken = np.abs(actions - greedy)  # 0 without noise; clipping at +-1 may cancel it (the fake obs saturate tanh)
+    assert n >= 2 * LENGTH and np.mean(taken > 1e-4) > 0.25 and taken.max() > 0.1, "the actors added no action noise"
 
 
 def test_unreachable_address_names_the_address_and_the_fix() -> None:
@@ -244,6 +316,8 @@ def test_bad_arguments() -> None:
         DistributedTrainer(make_model(), [])
     with pytest.raises(ValueError, match="updates"):
         DistributedTrainer(make_model(), factories(1), updates="sometimes")
+    with pytest.raises(TypeError, match=r"DQN explores in model\.predict"):
+        DistributedTrainer(DQN("MlpPolicy", "CartPole-v1", buffer_size=100, learning_starts=0), factories(1))
 
 
 def test_learn_distributed_async_updates_and_stops_its_actors() -> None:

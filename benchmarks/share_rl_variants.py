@@ -2,8 +2,9 @@
 
 Issue #5 asks for the default preset to be the one that wins at equal wall time on 2 CPU cores,
 and for the effect of the paper's random-shift augmentation in a form that fits the CPU budget.
-Each arm is the Table-1 ``SHaRe-RL`` row (HanDD-AMP, vision, 20 demos, scripted interventions,
-BC term) with one setting changed (:data:`benchmarks.configs.VARIANTS`), trained for the
+Each variant is SHaRe-RL with a plain BC term (``SHaRe-RL_plain-bc``: HanDD-AMP, vision, 20 demos,
+scripted interventions) with one setting changed (:data:`benchmarks.configs.VARIANTS`); the
+``SHaRe-RL`` arm is the Table-1 row (its BC term Q-filtered, the change that won here). All train for the
 ``equal-wall`` profile's 15 min of wall time (two runs sharing the two cores, as in the table) and
 scored by the same final evaluation (20 deterministic rollouts without interventions).
 
@@ -43,18 +44,20 @@ FIELDS = ("seed", "profile", "env_steps", "gradient_steps", "wall_time_s", "succ
 def record(result: dict) -> dict:
     cfg = get_row(result["row"])
     return {"variant": result["row"], "preset": cfg.algo_kwargs.get("preset_name", DEFAULT_PRESET),
-            "image_shifts": cfg.image_shifts, **{k: result.get(k) for k in FIELDS}}
+            "image_shifts": cfg.image_shifts, "bc_q_filter": bool(cfg.algo_kwargs.get("bc_q_filter", False)),
+            **{k: result.get(k) for k in FIELDS}}
 
 
 def summary(records: list[dict]) -> str:
-    lines = ["| Variant | Preset | Shifts | Success [%] | Time [s] | Env steps | Gradient steps | Seeds |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| Variant | Preset | Shifts | Q-filtered BC | Success [%] | Time [s] | Env steps | Gradient steps | Seeds |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for arm in ARMS:
         rs = [r for r in records if r["variant"] == arm]
         if not rs:
             continue
         succ = [100 * r["success_rate"] for r in rs]
-        lines.append(f"| {arm} | {rs[0]['preset']} | {rs[0]['image_shifts']} | {np.mean(succ):.0f} ± {sem(succ):.0f} | "
+        lines.append(f"| {arm} | {rs[0]['preset']} | {rs[0]['image_shifts']} | {'yes' if rs[0]['bc_q_filter'] else 'no'} | "
+                     f"{np.mean(succ):.0f} ± {sem(succ):.0f} | "
                      f"{np.mean([r['cycle_time_s'] for r in rs]):.1f} | {np.mean([r['env_steps'] for r in rs]):.0f} | "
                      f"{np.mean([r['gradient_steps'] or 0 for r in rs]):.0f} | {len(rs)} |")
     return "\n".join(lines)

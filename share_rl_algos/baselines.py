@@ -5,7 +5,7 @@
 | ``SAC_dense`` | 6-DoF | SB3 SAC | no | no | dense |
 | ``PPO`` | AMP | SB3 PPO | no | no | sparse |
 | ``HIL-SERL`` | 6-DoF | RLPD, ``hil-serl`` preset | yes | yes | sparse |
-| ``SHaRe-RL`` | AMP | RLPD (+ BC term) | yes | yes | sparse |
+| ``SHaRe-RL`` | AMP | RLPD + Q-filtered BC term | yes | yes | sparse |
 | ``SHaRe-BC`` | AMP | ShareBC | yes | yes | - |
 
 ``make_env(name, ...)`` builds the env, ``make_baseline(name, env, ...)`` the model; demos are loaded by the caller with
@@ -73,6 +73,8 @@ def make_baseline(name: str, env: gym.Env, seed: int = 0, buffer_size: int = 20_
                     policy_kwargs=policy_kwargs, **demo_buffer, **kwargs)
     if spec["algo"] == "rlpd":
         kwargs.setdefault("bc_coef", 1.0)
+        # Q-filtered BC: 100 +- 0 % vs 55 +- 25 % for plain BC at equal wall time (share_rl_variants.json)
+        kwargs.setdefault("bc_q_filter", True)
         kwargs.setdefault("ent_coef", "auto_0.01")
         return RLPD("MultiInputPolicy", env, seed=seed, buffer_size=buffer_size, policy_kwargs=policy_kwargs,
                     **demo_buffer, **kwargs)

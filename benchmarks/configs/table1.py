@@ -93,19 +93,26 @@ class RowConfig:
         return self.learner is not None
 
 
+#: SHaRe-RL's BC term is Q-filtered (RLPD(bc_q_filter=True)): at equal wall time it reached 100 +- 0 %
+#: against 55 +- 25 % for the plain BC term (benchmarks/results/share_rl_variants.json).
+Q_FILTER = {"bc_q_filter": True}
+PLAIN_BC = {"bc_q_filter": False}
+
 _ROWS = (
     RowConfig("SAC_dense", "SAC_dense", demos=0, interventions=False,
               description="SB3 SAC, 6-DoF end-to-end, dense reward"),
     RowConfig("HIL-SERL", "HIL-SERL", description="RLPD (HIL-SERL preset), 6-DoF, demos + interventions"),
     RowConfig("SHaRe-BC", "SHaRe-BC", description="interactive BC (HG-DAgger style) on the MP-Net"),
-    RowConfig("SHaRe-RL", "SHaRe-RL", description="RLPD on the MP-Net, demos + interventions, vision"),
+    RowConfig("SHaRe-RL", "SHaRe-RL", algo_kwargs=dict(Q_FILTER),
+              description="RLPD + Q-filtered BC on the MP-Net, demos + interventions, vision"),
     RowConfig("SHaRe-RL_PPO", "PPO", demos=0, interventions=False, description="SB3 PPO on the MP-Net"),
     # The paper's no-demos row has neither demos nor interventions (Table 1, "Demos"/"Interventions" columns).
-    RowConfig("SHaRe-RL_no-demos", "SHaRe-RL", demos=0, interventions=False,
+    RowConfig("SHaRe-RL_no-demos", "SHaRe-RL", demos=0, interventions=False, algo_kwargs=dict(Q_FILTER),
               description="SHaRe-RL without demos and interventions"),
-    RowConfig("SHaRe-RL_no-interventions", "SHaRe-RL", interventions=False,
+    RowConfig("SHaRe-RL_no-interventions", "SHaRe-RL", interventions=False, algo_kwargs=dict(Q_FILTER),
               description="SHaRe-RL without interventions"),
-    RowConfig("SHaRe-RL_no-vision", "SHaRe-RL", vision=False, description="SHaRe-RL without the wrist camera"),
+    RowConfig("SHaRe-RL_no-vision", "SHaRe-RL", vision=False, algo_kwargs=dict(Q_FILTER),
+              description="SHaRe-RL without the wrist camera"),
     RowConfig("Human", None, controller="expert", demos=0, interventions=False,
               description="scripted expert operator (SpaceMouse persona)"),
     RowConfig("Random", None, controller="random", demos=0, interventions=False,
@@ -113,18 +120,18 @@ _ROWS = (
 )
 ROWS: dict[str, RowConfig] = {r.row: r for r in _ROWS}
 
-#: SHaRe-RL variants outside Table 1 (issue #5: which RLPD preset, does random-shift augmentation
-#: help; does a Q-filtered BC term let the policy outpace the operator); run by
-#: ``benchmarks/share_rl_variants.py`` next to the ``SHaRe-RL`` row.
+#: SHaRe-RL variants outside Table 1, each the plain-BC SHaRe-RL (``SHaRe-RL_plain-bc``, the row's
+#: definition until the Q-filter won) with one setting changed (issue #5: which RLPD preset, does
+#: random-shift augmentation help); run by ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
 VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
-    RowConfig("SHaRe-RL_rlpd-preset", "SHaRe-RL", algo_kwargs={"preset_name": "rlpd"},
-              description="SHaRe-RL with the RLPD paper's preset (E 10, m 2, UTD 20)"),
-    RowConfig("SHaRe-RL_hil-serl-preset", "SHaRe-RL", algo_kwargs={"preset_name": "hil-serl"},
-              description="SHaRe-RL with HIL-SERL's preset (E 2, UTD 1, gamma 0.97)"),
-    RowConfig("SHaRe-RL_shift-aug", "SHaRe-RL", image_shifts=2,
-              description="SHaRe-RL with random-shift augmentation (2 pre-encoded shifted crops per frame)"),
-    RowConfig("SHaRe-RL_q-filter-bc", "SHaRe-RL", algo_kwargs={"bc_q_filter": True},
-              description="SHaRe-RL whose BC term keeps only demo actions the critic rates above the policy's"),
+    RowConfig("SHaRe-RL_plain-bc", "SHaRe-RL", algo_kwargs=dict(PLAIN_BC),
+              description="SHaRe-RL with a plain (unfiltered) BC term"),
+    RowConfig("SHaRe-RL_rlpd-preset", "SHaRe-RL", algo_kwargs={**PLAIN_BC, "preset_name": "rlpd"},
+              description="plain-BC SHaRe-RL with the RLPD paper's preset (E 10, m 2, UTD 20)"),
+    RowConfig("SHaRe-RL_hil-serl-preset", "SHaRe-RL", algo_kwargs={**PLAIN_BC, "preset_name": "hil-serl"},
+              description="plain-BC SHaRe-RL with HIL-SERL's preset (E 2, UTD 1, gamma 0.97)"),
+    RowConfig("SHaRe-RL_shift-aug", "SHaRe-RL", image_shifts=2, algo_kwargs=dict(PLAIN_BC),
+              description="plain-BC SHaRe-RL with random-shift augmentation (2 pre-encoded shifted crops)"),
 )}
 
 #: The paper's Table 1 (real robot, 3 h budget): row -> (success %, cycle time s).

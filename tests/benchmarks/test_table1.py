@@ -60,12 +60,22 @@ def test_a_finished_run_resumes_without_retraining_and_refuses_to_overwrite(tmp_
     assert redone["curve"] == first["curve"] and redone["wall_time_s"] == again["wall_time_s"]
 
 
-def test_variants_stay_out_of_the_table_and_differ_from_share_rl_in_one_setting():
+def _settings(cfg) -> dict:
+    flat = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("row", "description", "algo_kwargs")}
+    return {**flat, **{f"algo_kwargs.{k}": v for k, v in cfg.algo_kwargs.items()}}
+
+
+def test_variants_stay_out_of_the_table_and_change_one_setting_of_plain_bc_share_rl():
     assert not set(VARIANTS) & set(ROWS)
-    base = get_row("SHaRe-RL")
-    for name, cfg in VARIANTS.items():
-        changed = {k for k, v in dataclasses.asdict(cfg).items() if v != getattr(base, k)} - {"row", "description"}
+    base = _settings(get_row("SHaRe-RL_plain-bc"))
+    assert base["algo_kwargs.bc_q_filter"] is False
+    for name in [*VARIANTS, "SHaRe-RL"]:
+        if name == "SHaRe-RL_plain-bc":
+            continue
+        cfg = _settings(get_row(name))
+        changed = {k for k in base.keys() | cfg.keys() if base.get(k) != cfg.get(k)}
         assert len(changed) == 1, (name, changed)
+    assert get_row("SHaRe-RL").algo_kwargs == {"bc_q_filter": True}
     with pytest.raises(ValueError, match="wall_budget_s"):
         Profile("bad", total_steps=10, eval_every=10, wall_budget_s=0)
 

@@ -10,6 +10,7 @@ scored by the same final evaluation (20 deterministic rollouts without intervent
 
     python -m benchmarks.share_rl_variants [--seeds 0 1] [--jobs 2]   # runs, then collects
     python -m benchmarks.share_rl_variants --collect                  # collect finished runs only
+    python -m benchmarks.share_rl_variants --profile paper --collect  # variants run at the paper budget
 
 Writes ``benchmarks/results/share_rl_variants.json`` (records: ``variant``, ``preset``,
 ``image_shifts``, ``seed``, ``env_steps``, ``gradient_steps``, ``wall_time_s``, ``success_rate``,
@@ -56,10 +57,12 @@ def summary(records: list[dict]) -> str:
         if not rs:
             continue
         succ = [100 * r["success_rate"] for r in rs]
+        known = [r["gradient_steps"] for r in rs if r.get("gradient_steps") is not None]
+        grads = f"{np.mean(known):.0f}" if known else "-"  # not recorded by runs older than the field
         lines.append(f"| {arm} | {rs[0]['preset']} | {rs[0]['image_shifts']} | {'yes' if rs[0]['bc_q_filter'] else 'no'} | "
                      f"{np.mean(succ):.0f} ± {sem(succ):.0f} | "
                      f"{np.mean([r['cycle_time_s'] for r in rs]):.1f} | {np.mean([r['env_steps'] for r in rs]):.0f} | "
-                     f"{np.mean([r['gradient_steps'] or 0 for r in rs]):.0f} | {len(rs)} |")
+                     f"{grads} | {len(rs)} |")
     return "\n".join(lines)
 
 
@@ -111,9 +114,11 @@ def main(argv: list[str] | None = None) -> None:
     records = [record(r) for r in load_results(args.profile, args.run_root) if r["row"] in ARMS]
     if not records:
         parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
-    records = merge_results("share_rl_variants", records, lambda r: True, args.results_dir)
-    print(summary(records))
-    print("wrote", args.results_dir / "share_rl_variants.json", figure(records, args.results_dir))
+    records = merge_results("share_rl_variants", records, lambda r: r.get("profile") == args.profile, args.results_dir)
+    for profile in sorted({r["profile"] for r in records}):
+        print(f"profile {profile}:\n" + summary([r for r in records if r["profile"] == profile]))
+    equal_wall = [r for r in records if r["profile"] == PROFILE]
+    print("wrote", args.results_dir / "share_rl_variants.json", figure(equal_wall, args.results_dir) if equal_wall else "")
     if failed:
         print(f"share_rl_variants: {len(failed)} run(s) failed: {failed}", file=sys.stderr)
         sys.exit(1)

@@ -179,7 +179,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.jobs < 1:
         parser.error(f"--jobs must be >= 1, got {args.jobs}")
     failed = [] if args.collect else run_all(args.rows, args.seeds, args.profile, args.jobs, args.run_root)
-    results = load_results(args.profile, args.run_root)
+    results = [r for r in load_results(args.profile, args.run_root) if r["row"] in ROWS]  # not the VARIANTS
     if not results:
         parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
     write_table(args.profile, results, args.results_dir)

@@ -8,6 +8,9 @@ above the slot, where the insertion is decided: x, y ~ N(0, 1 mm), yaw c ~ N(0, 
 ~0.7 deg yaw tolerance tell whether the features carry what the last millimetre needs.
 
     python -m benchmarks.encoder_probe [--weights A.pt B.pt ...]   # writes results/encoder_probe.json
+
+Compared so far: the shipped supervised weights, SimCLR-style contrastive weights from the same
+images and budget (``pretrain --objective contrastive``) and a randomly initialised encoder.
 """
 
 from __future__ import annotations
@@ -90,8 +93,10 @@ def main() -> None:
         t0 = time.perf_counter()
         payload = th.load(path, map_location="cpu", weights_only=True)
         features = encode_images(load_encoder(path), images)
-        record = {"weights": Path(path).name, "pretrain": {k: payload.get("record", {}).get(k) for k in
-                                                         ("images", "epochs", "seed")},
+        trained = payload.get("record", {})
+        record = {"weights": Path(path).name,
+                  "pretrain": {"objective": trained.get("objective", "supervised"),  # the shipped file predates the field
+                               **{k: trained.get(k) for k in ("images", "epochs", "seed")}},
                   "region": "near", "train_images": n_train, "test_images": len(images) - n_train,
                   "probe_steps": args.steps, "label_std": dict(zip(("x_mm", "y_mm", "c_deg"), labels.std(0).tolist())),
                   **probe(features, labels, n_train, args.steps, args.seed)}

@@ -1,11 +1,15 @@
-"""Pretrain the ResNet-10 wrist encoder on simulated images with privileged pose labels.
+"""Pretrain the ResNet-10 wrist encoder on simulated wrist images.
 
-Supervised: from a wrist frame, regress the plug's offset to the slot (x, y in mm, yaw c in
-degrees, height z in mm). Images come from random poses around the slot drawn like the paper's
-reset noise (wider), with the connector variants mixed in. Output: ``assets/weights/resnet10_handd.pt``
-(fp16 state dict + widths + the training record), a few MB.
+``--objective supervised`` (the shipped weights): from a wrist frame, regress the plug's offset to
+the slot (x, y in mm, yaw c in degrees, height z in mm), privileged labels from the sim.
+``--objective contrastive``: self-supervised SimCLR (NT-Xent over two augmented views of each frame:
+random shifts and brightness/contrast jitter), no labels. Images come from random poses around the
+slot drawn like the paper's reset noise (wider), with the connector variants mixed in. Which transfers
+better to what the policy needs is measured by ``python -m benchmarks.encoder_probe``.
+Output: ``assets/weights/resnet10_handd.pt`` (fp16 state dict + widths + the training record), < 1 MB.
 
-    python -m share_rl_algos.vision.pretrain [--images 4000] [--epochs 6] [--out assets/weights/resnet10_handd.pt]
+    python -m share_rl_algos.vision.pretrain [--images 4000] [--epochs 6] [--objective supervised|contrastive]
+                                            [--out assets/weights/resnet10_handd.pt]
 """
 
 from __future__ import annotations
@@ -81,21 +85,75 @@ def train(images: np.ndarray, labels: np.ndarray, epochs: int, seed: int, val_fr
     return encoder, {"history": history, "label_std": dict(zip(("x_mm", "y_mm", "c_deg", "z_mm"), scale.tolist()))}
 
 
+def augment(x: th.Tensor, max_shift: int = 8) -> th.Tensor:
+    """One random view per image: a shift (roll) and brightness/contrast jitter, in the uint8 range."""
+    n = len(x)
+    dy, dx = (int(v) for v in th.randint(-max_shift, max_shift + 1, (2,)))
+    x = th.roll(x.float(), shifts=(dy, dx), dims=(2, 3))
+    gain = 1.0 + 0.2 * (th.rand(n, 1, 1, 1) - 0.5) * 2
+    offset = 20.0 * (th.rand(n, 1, 1, 1) - 0.5) * 2
+    mean = x.mean(dim=(1, 2, 3), keepdim=True)
+    return ((x - mean) * gain + mean + offset).clamp(0, 255)
+
+
+def nt_xent(z1: th.Tensor, z2: th.Tensor, temperature: float = 0.1) -> th.Tensor:
+    """SimCLR's loss: each view must pick its partner among the 2N - 1 other views of the batch."""
+    z = nn.functional.normalize(th.cat([z1, z2]), dim=1)
+    sim = z @ z.T / temperature
+    sim.fill_diagonal_(float("-inf"))
+    n = len(z1)
+    target = th.cat([th.arange(n, 2 * n), th.arange(0, n)])
+    return nn.functional.cross_entropy(sim, target)
+
+
+def train_contrastive(images: np.ndarray, epochs: int, seed: int, batch_size: int = 128) -> tuple[ResNet10, dict]:
+    """Self-supervised SimCLR pretraining (labels unused); reports the loss per epoch."""
+    th.manual_seed(seed)
+    x = th.as_tensor(images).permute(0, 3, 1, 2)
+    encoder = ResNet10()
+    head = nn.Sequential(nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(encoder.out_channels, 128), nn.ReLU(),
+                         nn.Linear(128, 64))
+    params = list(encoder.parameters()) + list(head.parameters())
+    opt = th.optim.AdamW(params, lr=2e-3, weight_decay=1e-4)
+    sched = th.optim.lr_scheduler.OneCycleLR(opt, max_lr=2e-3, total_steps=epochs * (len(x) // batch_size + 1))
+    history = []
+    for epoch in range(epochs):
+        encoder.train(), head.train()
+        losses = []
+        for batch in th.randperm(len(x)).split(batch_size):
+            if len(batch) < 2:
+                continue
+            loss = nt_xent(head(encoder(augment(x[batch]))), head(encoder(augment(x[batch]))))
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            losses.append(loss.item())
+        history.append({"epoch": epoch, "train_loss": float(np.mean(losses))})
+        print(json.dumps(history[-1]), flush=True)
+    encoder.eval()
+    return encoder, {"history": history, "objective": "contrastive"}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--images", type=int, default=4000)
     parser.add_argument("--epochs", type=int, default=6)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--objective", choices=("supervised", "contrastive"), default="supervised")
     parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[2] / "assets" / "weights" / "resnet10_handd.pt")
     args = parser.parse_args()
     th.set_num_threads(max(1, th.get_num_threads()))
     t0 = time.perf_counter()
     images, labels = collect(args.images, args.seed)
     print(f"collected {len(images)} images in {time.perf_counter() - t0:.1f} s", flush=True)
-    encoder, record = train(images, labels, args.epochs, args.seed)
+    if args.objective == "supervised":
+        encoder, record = train(images, labels, args.epochs, args.seed)
+    else:
+        encoder, record = train_contrastive(images, args.epochs, args.seed)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     payload = {"widths": list(encoder.widths), "state_dict": {k: v.half() for k, v in encoder.state_dict().items()},
-               "record": {**record, "images": args.images, "epochs": args.epochs, "seed": args.seed,
+               "record": {"objective": args.objective, **record, "images": args.images, "epochs": args.epochs, "seed": args.seed,
                           "seconds": time.perf_counter() - t0}}
     th.save(payload, args.out)
     print(f"wrote {args.out} ({args.out.stat().st_size / 1e6:.1f} MB) in {time.perf_counter() - t0:.0f} s")

@@ -136,3 +136,16 @@ def test_rlpd_trains_with_shifted_features_and_demos() -> None:
                                              np.zeros(4))
     model.learn(20)
     assert model.replay_buffer.sample(8).observations[SHIFTED_KEY].shape == (8, 1, 128, 4, 4)
+
+
+def test_contrastive_loss_rewards_matching_views_and_views_stay_images() -> None:
+    from share_rl_algos.vision.pretrain import augment, nt_xent
+
+    th.manual_seed(0)
+    z = th.randn(16, 8)
+    assert nt_xent(z, z.clone()) < nt_xent(z, th.randn(16, 8))  # partners identical vs unrelated
+    assert nt_xent(z, z.clone(), temperature=0.05) < 0.1  # near-perfect retrieval at a sharp temperature
+    frames = th.randint(0, 256, (4, 3, 32, 32), dtype=th.uint8)
+    view = augment(frames)
+    assert view.shape == frames.shape and float(view.min()) >= 0 and float(view.max()) <= 255
+    assert not th.equal(view, frames.float())

@@ -28,7 +28,7 @@ except ImportError:
     from _results import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
-ENV_ID = "ShareRL/HanDD-AMP-v0"
+ENV_ID = "ShareRL/HanDD-AMP-v1"
 
 
 def held_out_frames(episodes: int, seed: int):

@@ -23,7 +23,7 @@ try:
 except ImportError:
     from _results import write_results
 
-ENV_IDS = ("ShareRL/HanDD-AMP-v0", "ShareRL/HanDD-6DoF-v0")
+ENV_IDS = ("ShareRL/HanDD-AMP-v1", "ShareRL/HanDD-6DoF-v1")
 
 
 def single_process(env_id: str, vision: bool, steps: int, seed: int = 0) -> dict:

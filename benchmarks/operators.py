@@ -27,7 +27,7 @@ try:
 except ImportError:
     from _results import write_results
 
-ENV_ID = "ShareRL/HanDD-AMP-v0"
+ENV_ID = "ShareRL/HanDD-AMP-v1"
 PAPER = {"expert": (1.0, 4.5), "random": (0.05, 8.9), "demo_adaptive": (1.0, 4.5), "demo_reference_error": (0.9, 5.2)}
 
 

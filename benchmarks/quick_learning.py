@@ -38,7 +38,7 @@ def run(vision: bool, seed: int, total_steps: int, eval_every: int, eval_episode
 
 def record_curve(vision: bool, seed: int, bc_coef: float, curve: list[dict]) -> Path:
     algo = "SHaRe-RL (RLPD + demos + interventions)" + (f", bc_coef={bc_coef:g}" if bc_coef else ", pure RLPD")
-    records = [{"algo": algo, "env_id": "ShareRL/HanDD-AMP-v0", "vision": vision, "seed": seed, **h} for h in curve]
+    records = [{"algo": algo, "env_id": "ShareRL/HanDD-AMP-v1", "vision": vision, "seed": seed, **h} for h in curve]
     merge_results("quick_learning", records, lambda r: r["algo"] == algo and r["vision"] == vision and r["seed"] == seed)
     return RESULTS_DIR / "quick_learning.json"
 

@@ -49,7 +49,7 @@ def make_env(name: str, vision: bool = True, connector: str = "handd", training:
     if interventions is None:
         interventions = spec["interventions"]
     prefix = {"handd": "HanDD", "wide": "Wide", "twin_key": "TwinKey"}[connector]
-    env = gym.make(f"share_rl_envs:ShareRL/{prefix}-{spec['env']}-v0", vision=vision, reward=spec["reward"],
+    env = gym.make(f"share_rl_envs:ShareRL/{prefix}-{spec['env']}-v1", vision=vision, reward=spec["reward"],
                    **env_kwargs)
     if training and interventions:
         env = InterventionWrapper(env, ScriptedOperator("corrective", seed=seed))

@@ -17,13 +17,13 @@ def _register() -> None:
 
     amp, six = "share_rl_envs.tasks.handd_amp:HanDDAMPEnv", "share_rl_envs.tasks.handd_6dof:HanDD6DoFEnv"
     ids = {
-        "ShareRL/HanDD-AMP-v0": (amp, {}),
-        "ShareRL/HanDD-6DoF-v0": (six, {}),
-        "ShareRL/HanDD-AMP-NoVision-v0": (amp, {"vision": False}),
-        "ShareRL/Wide-AMP-v0": (amp, {"connector": "wide"}),
-        "ShareRL/TwinKey-AMP-v0": (amp, {"connector": "twin_key"}),
-        "ShareRL/Wide-6DoF-v0": (six, {"connector": "wide"}),
-        "ShareRL/TwinKey-6DoF-v0": (six, {"connector": "twin_key"}),
+        "ShareRL/HanDD-AMP-v1": (amp, {}),
+        "ShareRL/HanDD-6DoF-v1": (six, {}),
+        "ShareRL/HanDD-AMP-NoVision-v1": (amp, {"vision": False}),
+        "ShareRL/Wide-AMP-v1": (amp, {"connector": "wide"}),
+        "ShareRL/TwinKey-AMP-v1": (amp, {"connector": "twin_key"}),
+        "ShareRL/Wide-6DoF-v1": (six, {"connector": "wide"}),
+        "ShareRL/TwinKey-6DoF-v1": (six, {"connector": "twin_key"}),
     }
     for env_id, (entry_point, kwargs) in ids.items():
         if env_id not in registry:
@@ -34,11 +34,11 @@ _register()
 
 #: Every registered ShareRL environment id.
 ENV_IDS = (
-    "ShareRL/HanDD-AMP-v0",
-    "ShareRL/HanDD-6DoF-v0",
-    "ShareRL/HanDD-AMP-NoVision-v0",
-    "ShareRL/Wide-AMP-v0",
-    "ShareRL/TwinKey-AMP-v0",
-    "ShareRL/Wide-6DoF-v0",
-    "ShareRL/TwinKey-6DoF-v0",
+    "ShareRL/HanDD-AMP-v1",
+    "ShareRL/HanDD-6DoF-v1",
+    "ShareRL/HanDD-AMP-NoVision-v1",
+    "ShareRL/Wide-AMP-v1",
+    "ShareRL/TwinKey-AMP-v1",
+    "ShareRL/Wide-6DoF-v1",
+    "ShareRL/TwinKey-6DoF-v1",
 )

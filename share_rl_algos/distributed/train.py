@@ -26,7 +26,7 @@ from share_rl_algos.distributed.trainer import DistributedTrainer
 from share_rl_algos.rlpd.rlpd import RLPD
 
 BASELINE = "SHaRe-RL"
-ENV_ID = "ShareRL/HanDD-AMP-v0"
+ENV_ID = "ShareRL/HanDD-AMP-v1"
 
 
 class Progress(BaseCallback):

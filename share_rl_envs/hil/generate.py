@@ -12,7 +12,7 @@ Writes, under ``--out``:
   ``label`` (N,) uint8, plus ``env_id``;
 * ``summary.json``: seeds used, success rate of the attempts, mean cycle time.
 
-    python -m share_rl_envs.hil.generate --out data/ [--env ShareRL/HanDD-AMP-v0] [--demos 20]
+    python -m share_rl_envs.hil.generate --out data/ [--env ShareRL/HanDD-AMP-v1] [--demos 20]
 """
 
 from __future__ import annotations
@@ -69,7 +69,7 @@ def classifier_examples(demos: list[Episode], n: int, seed: int = 0) -> dict:
     return data
 
 
-def generate(out: Path, env_id: str = "ShareRL/HanDD-AMP-v0", demos: int = 20, examples: int = 20,
+def generate(out: Path, env_id: str = "ShareRL/HanDD-AMP-v1", demos: int = 20, examples: int = 20,
              seed: int = 0, env_kwargs: dict | None = None) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -109,7 +109,7 @@ def load_classifier_examples(path: str | Path, env_id: str | None = None) -> dic
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=Path("data"))
-    parser.add_argument("--env", default="ShareRL/HanDD-AMP-v0")
+    parser.add_argument("--env", default="ShareRL/HanDD-AMP-v1")
     parser.add_argument("--demos", type=int, default=20)
     parser.add_argument("--examples", type=int, default=20, help="positives (and as many negatives)")
     parser.add_argument("--seed", type=int, default=0)

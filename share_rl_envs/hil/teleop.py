@@ -5,7 +5,7 @@ x, y, z, c (held = intervene), ``n`` ends the episode, ``Esc`` quits. With ``--d
 spacemouse`` the puck drives while its button is held. Recorded episodes (executed actions)
 are written as a Minari dataset with ``--record``.
 
-    python -m share_rl_envs.hil.teleop --env ShareRL/HanDD-AMP-v0 --device keyboard --record data/ --episodes 5
+    python -m share_rl_envs.hil.teleop --env ShareRL/HanDD-AMP-v1 --device keyboard --record data/ --episodes 5
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--env", default="ShareRL/HanDD-AMP-v0")
+    parser.add_argument("--env", default="ShareRL/HanDD-AMP-v1")
     parser.add_argument("--device", choices=("keyboard", "spacemouse"), default="keyboard")
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--record", type=Path, default=None, help="write a Minari dataset under this folder")

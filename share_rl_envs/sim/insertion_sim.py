@@ -68,6 +68,10 @@ DEFAULT_ADAPTIVE_FILTER_TAU = 0.005
 LATCH_ENGAGED_FRACTION = 0.35
 #: Plug tip within this distance of the slot floor counts as fully seated (m).
 SEATED_TOLERANCE = 0.5e-3
+#: Seated also needs the plug centre this close to the slot axis (m). Inside the slot the walls
+#: hold it within the clearance (<= 0.4 mm); a plug pushed down *beside* the housing, where nothing
+#: stops it and no latch is touched, is far outside (v0 counted that as a success).
+SEATED_LATERAL_TOLERANCE = 1.0e-3
 #: Speeds beyond these are treated as a physics blow-up (m/s, rad/s).
 UNSTABLE_SPEED = (5.0, 50.0)
 
@@ -368,7 +372,10 @@ class InsertionSim:
         return float(-self.data.site_xpos[self._tcp_site][2])
 
     def is_seated(self) -> bool:
-        return self.insertion_depth() >= self.connector.depth - SEATED_TOLERANCE
+        """Plug tip at the slot floor and inside the slot (not pushed down beside the housing)."""
+        x, y = self.data.site_xpos[self._tcp_site][:2]
+        in_slot = abs(x) <= SEATED_LATERAL_TOLERANCE and abs(y) <= SEATED_LATERAL_TOLERANCE
+        return bool(in_slot and self.insertion_depth() >= self.connector.depth - SEATED_TOLERANCE)
 
     def latches_engaged(self) -> bool:
         """Every latch hook stands (nearly) relaxed, i.e. in the plug's notch or in free space."""

@@ -1,4 +1,4 @@
-"""``ShareRL/HanDD-6DoF-v0``: the unstructured counterpart (full 6-DoF task-space actions, no primitives)."""
+"""``ShareRL/HanDD-6DoF-v1``: the unstructured counterpart (full 6-DoF task-space actions, no primitives)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ class HanDD6DoFEnv(InsertionEnv):
     """
     ## Description
     The same cell, reset noise, observations, rewards and success definition as
-    `ShareRL/HanDD-AMP-v0`, but without manipulation primitives: from the reset pose the
+    `ShareRL/HanDD-AMP-v1`, but without manipulation primitives: from the reset pose the
     agent commands all six task-frame velocities every step, for 90 steps (9 s). It has to
     find the slot, descend and push the plug past the latch itself (under the same force
     limits: the adaptive 5 N contact limit lets the ~4 N HanDD latch pass).
@@ -25,7 +25,7 @@ class HanDD6DoFEnv(InsertionEnv):
     +-0.75 rad/s. Clipping and errors as in the AMP env.
 
     ## Observation space
-    As `HanDD-AMP-v0`; with every axis learned, `state` holds only the twist (2 x 6) unless
+    As `HanDD-AMP-v1`; with every axis learned, `state` holds only the twist (2 x 6) unless
     `pose_in_state="all"`.
 
     ## Episode end
@@ -34,6 +34,8 @@ class HanDD6DoFEnv(InsertionEnv):
 
     ## Version history
     - v0: initial release.
+    - v1: success needs the plug inside the slot (centre within 1 mm of the slot axis at full depth);
+      v0 also counted a plug pushed down beside the housing, where no latch is touched, as inserted.
     """
 
     def _make_action_spec(self) -> ActionSpec:

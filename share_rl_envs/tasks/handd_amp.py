@@ -1,4 +1,4 @@
-"""``ShareRL/HanDD-AMP-v0``: the paper's structured insertion task (the learned primitive AMP2)."""
+"""``ShareRL/HanDD-AMP-v1``: the paper's structured insertion task (the learned primitive AMP2)."""
 
 from __future__ import annotations
 
@@ -68,6 +68,8 @@ class HanDDAMPEnv(InsertionEnv):
 
     ## Version history
     - v0: initial release.
+    - v1: success needs the plug inside the slot (centre within 1 mm of the slot axis at full depth);
+      v0 also counted a plug pushed down beside the housing, where no latch is touched, as inserted.
     """
 
     def __init__(self, **kwargs) -> None:

@@ -12,7 +12,7 @@ import share_rl_envs  # noqa: F401
 from share_rl_envs.hil.datasets import load_dataset, load_transitions
 from share_rl_envs.hil.generate import dataset_id_for, generate, load_classifier_examples
 
-ENV_ID = "ShareRL/HanDD-AMP-v0"
+ENV_ID = "ShareRL/HanDD-AMP-v1"
 
 
 @pytest.fixture(scope="module")
@@ -68,13 +68,13 @@ def test_missing_dataset_lists_what_exists(generated) -> None:
 def test_mismatched_env_is_rejected(generated) -> None:
     out, summary = generated
     with pytest.raises(ValueError, match="observation space"):
-        load_dataset(summary["dataset_id"], out, gym.make("ShareRL/HanDD-AMP-NoVision-v0"))
+        load_dataset(summary["dataset_id"], out, gym.make("ShareRL/HanDD-AMP-NoVision-v1"))
     with pytest.raises(ValueError, match="action space"):
         load_dataset(summary["dataset_id"], out, _six_action_env_with_amp_obs())
 
 
 def _six_action_env_with_amp_obs():
-    env = gym.make("ShareRL/HanDD-AMP-v0")
+    env = gym.make("ShareRL/HanDD-AMP-v1")
     env.action_space = gym.spaces.Box(-1.0, 1.0, (6,), np.float32)
     return env
 
@@ -91,8 +91,8 @@ def test_corrupt_files_are_reported(generated, tmp_path) -> None:
     (copy / "classifier_examples.npz").write_bytes(b"junk")
     with pytest.raises(ValueError, match="corrupt"):
         load_classifier_examples(copy / "classifier_examples.npz")
-    with pytest.raises(ValueError, match="not 'ShareRL/HanDD-6DoF-v0'"):
-        load_classifier_examples(out / "classifier_examples.npz", env_id="ShareRL/HanDD-6DoF-v0")
+    with pytest.raises(ValueError, match="not 'ShareRL/HanDD-6DoF-v1'"):
+        load_classifier_examples(out / "classifier_examples.npz", env_id="ShareRL/HanDD-6DoF-v1")
 
 
 def test_existing_dataset_is_never_overwritten(generated) -> None:
@@ -102,4 +102,4 @@ def test_existing_dataset_is_never_overwritten(generated) -> None:
 
 
 def test_dataset_ids() -> None:
-    assert dataset_id_for("ShareRL/HanDD-AMP-v0") == "sharerl/handd-amp/demos-v0"
+    assert dataset_id_for("ShareRL/HanDD-AMP-v1") == "sharerl/handd-amp/demos-v0"

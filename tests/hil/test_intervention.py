@@ -28,7 +28,7 @@ class FixedOperator:
 def test_override_replaces_only_the_learned_axes() -> None:
     # command: vx = 10 mm/s, vz = -20 mm/s (not learned in AMP: masked), wc = 0.375 rad/s
     op = FixedOperator({2}, [0.01, 0.0, -0.02, 0.3, 0.0, 0.375])
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), op)
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), op)
     env.reset(seed=0)
     policy = np.array([0.2, -0.4, 0.9], dtype=np.float32)
     _, _, _, _, info1 = env.step(policy)
@@ -42,7 +42,7 @@ def test_override_replaces_only_the_learned_axes() -> None:
 
 def test_six_dof_env_takes_all_six_axes() -> None:
     op = FixedOperator({1}, [0.01, 0.0, -0.02, 0.0, 0.0, 0.375])
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-6DoF-v0", vision=False), op)
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-6DoF-v1", vision=False), op)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.zeros(6))
     np.testing.assert_allclose(info["executed_action"], [0.5, 0, -1.0, 0, 0, 0.5], atol=1e-6)
@@ -50,7 +50,7 @@ def test_six_dof_env_takes_all_six_axes() -> None:
 
 def test_episode_statistics_and_eval_mode() -> None:
     op = FixedOperator({1, 2, 3}, [0.0] * 6)
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False, max_episode_steps=10), op)
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False, max_episode_steps=10), op)
     env.reset(seed=0)
     done = False
     n = 0
@@ -69,7 +69,7 @@ def test_episode_statistics_and_eval_mode() -> None:
 
 def test_scripted_operator_is_deterministic_given_the_seed() -> None:
     def run():
-        env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), ScriptedOperator("expert"))
+        env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), ScriptedOperator("expert"))
         env.reset(seed=4)
         return [env.step(np.zeros(3))[4]["executed_action"] for _ in range(15)]
 
@@ -79,14 +79,14 @@ def test_scripted_operator_is_deterministic_given_the_seed() -> None:
 def test_human_persona_moves_one_axis_at_a_time() -> None:
     persona = HumanPersona(one_axis_at_a_time=True, reaction_delay_steps=0, noise=0.0, pause_prob=0.0,
                            mistake_prob=0.0)
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), ScriptedOperator("expert", persona))
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), ScriptedOperator("expert", persona))
     env.reset(seed=1)
     moving = [np.count_nonzero(np.abs(env.step(np.zeros(3))[4]["executed_action"]) > 1e-6) for _ in range(10)]
     assert max(moving) == 1
 
 
 def test_expert_operator_solves_the_amp_task() -> None:
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), ScriptedOperator("expert"))
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), ScriptedOperator("expert"))
     successes = []
     for seed in range(10):
         env.reset(seed=seed)
@@ -99,7 +99,7 @@ def test_expert_operator_solves_the_amp_task() -> None:
 
 
 def test_corrective_operator_steps_in_when_the_policy_drifts_away() -> None:
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), ScriptedOperator("corrective"))
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), ScriptedOperator("corrective"))
     env.reset(seed=0)
     away = np.array([1.0, 0.0, 0.0], dtype=np.float32)  # +x: further from the slot (reset is at x ~ +20 mm)
     flags = [env.step(away)[4]["intervention"] for _ in range(30)]
@@ -122,7 +122,7 @@ def test_corrective_operator_steps_in_when_the_policy_drifts_away() -> None:
 
 def test_corrective_operator_corrects_a_centred_but_turned_plug_resting_on_the_housing() -> None:
     """A human sees a plug that sits centred but turned on the housing and rotates it; so must the persona."""
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), ScriptedOperator("corrective", seed=0))
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), ScriptedOperator("corrective", seed=0))
     env.reset(seed=0, options={"tcp_position": [0.0, 0.0, 0.01], "tcp_rotvec": [0.0, 0.0, np.radians(3.0)]})
     still = np.zeros(3, dtype=np.float32)  # the policy does nothing: centred, 3 deg off in c
     flags = [env.step(still)[4]["intervention"] for _ in range(30)]
@@ -134,7 +134,7 @@ def test_corrective_operator_corrects_a_centred_but_turned_plug_resting_on_the_h
 
 def test_works_under_an_sb3_vec_env() -> None:
     op = FixedOperator({1}, [0.01, 0, 0, 0, 0, 0])
-    venv = DummyVecEnv([lambda: InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), op)])
+    venv = DummyVecEnv([lambda: InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), op)])
     venv.reset()
     _, _, _, infos = venv.step(np.zeros((1, 3)))
     assert infos[0]["intervention"] is True

@@ -150,3 +150,14 @@ def test_plug_resting_across_the_slot_does_not_sink() -> None:
     assert abs(sim.insertion_depth()) < 0.05e-3
     assert deepest < MAX_PENETRATION
     np.testing.assert_allclose(sim.contact_wrench()[2], 10.0, atol=0.3)
+
+
+def test_a_plug_pushed_down_beside_the_housing_is_not_seated() -> None:
+    """v0 counted full depth with relaxed latches as success wherever the plug was; PPO found that a
+    plug driven around the housing and down beside it 'succeeded'."""
+    sim = make_sim()
+    depth = sim.connector.depth
+    sim.reset((0.0, 0.035, -depth - 0.2e-3), np.zeros(3))
+    assert sim.insertion_depth() >= depth and sim.latches_engaged()  # what v0's check looked at
+    assert not sim.is_seated() and not sim.is_latched()
+    sim.close()

@@ -70,7 +70,7 @@ def test_seeded_determinism(env_id: str) -> None:
     assert any(not np.array_equal(first[k], changed[k]) for k in first), "the seed must change the reset"
 
 
-@pytest.mark.parametrize("env_id", ["ShareRL/HanDD-AMP-v0", "ShareRL/HanDD-6DoF-v0"])
+@pytest.mark.parametrize("env_id", ["ShareRL/HanDD-AMP-v1", "ShareRL/HanDD-6DoF-v1"])
 def test_pickling_round_trip_continues_identically(env_id: str) -> None:
     env = gym.make(env_id)
     env.reset(seed=1)
@@ -84,7 +84,7 @@ def test_pickling_round_trip_continues_identically(env_id: str) -> None:
 def test_async_vector_env_with_two_workers() -> None:
     # "spawn" (or "forkserver"): a forked child cannot create an EGL context once its parent has one.
     # Spawned workers start empty: the "module:id" form imports share_rl_envs (which registers the ids).
-    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("share_rl_envs:ShareRL/HanDD-AMP-v0") for _ in range(2)], context="spawn")
+    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("share_rl_envs:ShareRL/HanDD-AMP-v1") for _ in range(2)], context="spawn")
     try:
         obs, _ = envs.reset(seed=[0, 1])
         assert obs["image"].shape == (2, 128, 128, 3)
@@ -97,7 +97,7 @@ def test_async_vector_env_with_two_workers() -> None:
 
 
 def test_info_carries_the_documented_keys_every_step() -> None:
-    env = gym.make("ShareRL/HanDD-AMP-v0", vision=False)
+    env = gym.make("ShareRL/HanDD-AMP-v1", vision=False)
     _, info = env.reset(seed=0)
     action = np.array([2.0, -0.3, 0.1])  # out of range on x: clipped
     _, _, _, _, step_info = env.step(action)
@@ -113,14 +113,14 @@ def test_info_carries_the_documented_keys_every_step() -> None:
 
 @pytest.mark.parametrize("bad", [np.array([np.nan, 0, 0]), np.array([np.inf, 0, 0])])
 def test_non_finite_actions_raise(bad) -> None:
-    env = gym.make("ShareRL/HanDD-AMP-v0", vision=False)
+    env = gym.make("ShareRL/HanDD-AMP-v1", vision=False)
     env.reset(seed=0)
     with pytest.raises(ValueError, match="finite"):
         env.step(bad)
 
 
 def test_wrong_action_shape_names_the_axes() -> None:
-    env = gym.make("ShareRL/HanDD-AMP-v0", vision=False)
+    env = gym.make("ShareRL/HanDD-AMP-v1", vision=False)
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"shape \(3,\) \(x, y, c\)"):
         env.step(np.zeros(6))
@@ -139,24 +139,33 @@ def test_wrong_action_shape_names_the_axes() -> None:
 )
 def test_bad_constructor_arguments(kwargs, match) -> None:
     with pytest.raises(ValueError, match=match):
-        gym.make("ShareRL/HanDD-AMP-v0", **kwargs)
+        gym.make("ShareRL/HanDD-AMP-v1", **kwargs)
 
 
 def test_human_render_without_display_fails_clearly(monkeypatch) -> None:
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(RuntimeError, match="needs a display"):
-        gym.make("ShareRL/HanDD-AMP-v0", render_mode="human")
+        gym.make("ShareRL/HanDD-AMP-v1", render_mode="human")
 
 
 def test_no_vision_variant_drops_the_image() -> None:
-    env = gym.make("ShareRL/HanDD-AMP-NoVision-v0")
+    env = gym.make("ShareRL/HanDD-AMP-NoVision-v1")
     obs, _ = env.reset(seed=0)
     assert "image" not in obs and set(obs) == {"state", "wrench"}
 
 
 def test_rgb_array_render() -> None:
-    env = gym.make("ShareRL/HanDD-AMP-v0", render_mode="rgb_array", render_size=96, vision=False)
+    env = gym.make("ShareRL/HanDD-AMP-v1", render_mode="rgb_array", render_size=96, vision=False)
     env.reset(seed=0)
     frame = env.render()
     assert frame.shape == (96, 96, 3) and frame.dtype == np.uint8 and frame.std() > 5
+
+
+def test_v0_ids_point_to_v1() -> None:
+    """v0 counted a plug pushed down beside the housing as inserted (fixed in v1)."""
+    import gymnasium as gym
+    from gymnasium.error import DeprecatedEnv
+
+    with pytest.raises(DeprecatedEnv, match="HanDD-AMP-v1"):
+        gym.make("ShareRL/HanDD-AMP-v0")

@@ -20,7 +20,7 @@ from share_rl_envs.wrappers import AdaptiveForceLimit, ReferenceErrorForceLimit,
     ],
 )
 def test_wrapper_installs_its_limiter_and_reports(wrapper, kwargs, cls) -> None:
-    env = wrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), **kwargs)
+    env = wrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), **kwargs)
     sim = env.unwrapped.sim
     assert type(sim.limiter) is cls
     env.reset(seed=0)
@@ -28,7 +28,7 @@ def test_wrapper_installs_its_limiter_and_reports(wrapper, kwargs, cls) -> None:
     for _ in range(5):
         _, _, _, _, info = env.step(np.zeros(3))
     report = info["force_limit"]
-    assert report["limiter"] == wrapper(gym.make("ShareRL/HanDD-AMP-v0", vision=False), **kwargs).limiter_name
+    assert report["limiter"] == wrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), **kwargs).limiter_name
     assert report["limit_held"] is True
     assert report["min_limit"].shape == (6,) and report["max_abs_wrench"].shape == (6,)
 
@@ -36,7 +36,7 @@ def test_wrapper_installs_its_limiter_and_reports(wrapper, kwargs, cls) -> None:
 def test_adaptive_wrapper_lowers_the_contact_force() -> None:
     """Pressing on the housing top (AMP2's 2 N push plus a held lateral offset): the adaptive limit
     with F* = 1.5 N caps the push below the 2 N the primitive asks for."""
-    env = AdaptiveForceLimit(gym.make("ShareRL/HanDD-AMP-v0", vision=False, sensor_noise=False), f_star=1.5,
+    env = AdaptiveForceLimit(gym.make("ShareRL/HanDD-AMP-v1", vision=False, sensor_noise=False), f_star=1.5,
                              alpha_min=None)
     env.reset(seed=0)
     for _ in range(10):
@@ -46,7 +46,7 @@ def test_adaptive_wrapper_lowers_the_contact_force() -> None:
 
 
 def test_snap_in_override_is_undone_after_the_primitive() -> None:
-    env = ReferenceErrorForceLimit(gym.make("ShareRL/HanDD-AMP-v0", vision=False))
+    env = ReferenceErrorForceLimit(gym.make("ShareRL/HanDD-AMP-v1", vision=False))
     from share_rl_envs.tasks.oracles import AMPOracle
 
     policy = AMPOracle(env)

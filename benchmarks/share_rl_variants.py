@@ -38,7 +38,7 @@ from share_rl_algos.rlpd.presets import DEFAULT_PRESET  # noqa: E402
 
 PROFILE = "equal-wall"
 ARMS = ["SHaRe-RL", *VARIANTS]
-FIELDS = ("seed", "profile", "env_steps", "gradient_steps", "wall_time_s", "success_rate", "cycle_time_s",
+FIELDS = ("seed", "profile", "env_id", "env_steps", "gradient_steps", "wall_time_s", "success_rate", "cycle_time_s",
           "cycle_time_success_s", "final_intervention_rate", "peak_rss_mb", "episodes", "jobs", "curve")
 
 

@@ -31,7 +31,7 @@ from benchmarks.train import ROOT, RUN_ROOT, run_dir
 
 DEFAULT_SEEDS = (0, 1)
 #: Fields of a run's result.json that go into table1.json (the bulky occupancy and trace stay in runs/).
-RECORD_FIELDS = ("row", "seed", "profile", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
+RECORD_FIELDS = ("row", "seed", "profile", "env_id", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
                  "wall_time_s", "final_intervention_rate", "steps_to_95", "wall_time_to_95_s", "peak_rss_mb",
                  "episodes", "threads", "jobs", "curve")
 

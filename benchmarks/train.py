@@ -38,7 +38,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 
 from benchmarks.configs import PROFILES, ROWS, Profile, RowConfig, get_profile, get_row
-from share_rl_algos.baselines import BASELINES, baseline_class, make_baseline, make_env
+from share_rl_algos.baselines import BASELINES, baseline_class, env_id, make_baseline, make_env
 from share_rl_algos.common.callbacks import CheckpointCallback, TaskMetricsCallback, save_checkpoint, write_atomically
 from share_rl_algos.common.callbacks import resume as resume_checkpoint
 from share_rl_algos.common.demos import demo_root_for, load_scripted_demos
@@ -312,7 +312,8 @@ def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, r
     result = train(cfg, seed, prof, folder, resume, progress_bar) if cfg.trains else evaluate_controller(cfg, seed, prof)
     # runs sharing the machine (benchmarks.table1 --jobs) make each other's wall time longer
     jobs = int(os.environ.get("SHARE_RL_TABLE1_JOBS", "1"))
-    record = {"row": row, "seed": seed, "profile": profile, "threads": threads, "jobs": jobs, "config": asdict(cfg),
+    record = {"row": row, "seed": seed, "profile": profile, "env_id": env_id(cfg.learner or "SHaRe-RL"),
+              "threads": threads, "jobs": jobs, "config": asdict(cfg),
               "profile_config": asdict(prof), **result}
     return _write_result(folder, record)
 

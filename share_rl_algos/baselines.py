@@ -48,14 +48,21 @@ def make_env(name: str, vision: bool = True, connector: str = "handd", training:
     spec = _spec(name)
     if interventions is None:
         interventions = spec["interventions"]
-    prefix = {"handd": "HanDD", "wide": "Wide", "twin_key": "TwinKey"}[connector]
-    env = gym.make(f"share_rl_envs:ShareRL/{prefix}-{spec['env']}-v1", vision=vision, reward=spec["reward"],
-                   **env_kwargs)
+    env = gym.make(f"share_rl_envs:{env_id(name, connector)}", vision=vision, reward=spec["reward"], **env_kwargs)
     if training and interventions:
         env = InterventionWrapper(env, ScriptedOperator("corrective", seed=seed))
     if vision:
         env = EncodedImageWrapper(env, encoder, image_shifts=image_shifts, seed=seed)
     return Monitor(env)
+
+
+def env_id(name: str, connector: str = "handd") -> str:
+    """The registered id of baseline ``name``'s env (e.g. ``ShareRL/HanDD-AMP-v1``)."""
+    try:
+        prefix = {"handd": "HanDD", "wide": "Wide", "twin_key": "TwinKey"}[connector]
+    except KeyError:
+        raise ValueError(f"unknown connector {connector!r}; valid: 'handd', 'wide', 'twin_key'") from None
+    return f"ShareRL/{prefix}-{_spec(name)['env']}-v1"
 
 
 def make_baseline(name: str, env: gym.Env, seed: int = 0, buffer_size: int = 20_000, **kwargs: Any):

@@ -115,6 +115,8 @@ def test_tiny_table1_end_to_end(tmp_path):
     assert sorted(r["row"] for r in records) == sorted(ROWS)
     for r in records:
         assert r["profile"] == "tiny" and r["seed"] == 0
+        structured = not ROWS[r["row"]].trains or ROWS[r["row"]].structured
+        assert r["env_id"] == ("ShareRL/HanDD-AMP-v1" if structured else "ShareRL/HanDD-6DoF-v1")
         assert 0.0 <= r["success_rate"] <= 1.0
         assert r["cycle_time_s"] > 0 and r["wall_time_s"] >= 0
         assert r["env_steps"] >= (PROFILES["tiny"].total_steps if ROWS[r["row"]].trains else 0)

@@ -19,6 +19,7 @@ import numpy as np
 import torch as th
 
 from share_rl_algos.classifiers import train_success_classifier
+from share_rl_algos.common.demos import demo_root_for
 from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
 from share_rl_envs.hil.generate import generate, load_classifier_examples
 
@@ -51,7 +52,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=10)
     args = parser.parse_args()
     th.set_num_threads(2)
-    demo_root = ROOT / "runs" / "demos"
+    demo_root = demo_root_for(ENV_ID, ROOT / "runs")
     if not (demo_root / "classifier_examples.npz").is_file():
         generate(demo_root, ENV_ID, demos=20, examples=20, seed=0)
     examples = load_classifier_examples(demo_root / "classifier_examples.npz", env_id=ENV_ID)

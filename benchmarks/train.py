@@ -162,11 +162,12 @@ class WallBudget(BaseCallback):
     def __init__(self, budget_s: float, clock: Callable[[], float]) -> None:
         super().__init__()
         self.budget_s, self.clock = float(budget_s), clock
-        self.stopped = False
+
+    def spent(self) -> bool:
+        return self.clock() >= self.budget_s
 
     def _on_step(self) -> bool:
-        self.stopped = self.clock() >= self.budget_s
-        return not self.stopped
+        return not self.spent()
 
 
 class OccupancyCallback(BaseCallback):
@@ -240,10 +241,12 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
 
     callbacks = [metrics, evaluator, OccupancyCallback(occupancy),
                  CheckpointCallback(profile.checkpoint_every, folder, extra_state=extra_state)]
-    if profile.wall_budget_s is not None:
-        callbacks.append(WallBudget(profile.wall_budget_s, evaluator.wall_time))
+    budget = WallBudget(profile.wall_budget_s, evaluator.wall_time) if profile.wall_budget_s is not None else None
+    if budget is not None:
+        callbacks.append(budget)
     remaining = profile.total_steps - model.num_timesteps
-    if remaining > 0 and not (profile.wall_budget_s is not None and evaluator.wall_time() >= profile.wall_budget_s):
+    # a resumed run whose budget is spent trains no further (the callback would still let one step through)
+    if remaining > 0 and not (budget is not None and budget.spent()):
         model.learn(remaining, callback=callbacks, reset_num_timesteps=False, progress_bar=progress_bar)
     wall = evaluator.wall_time()
     save_checkpoint(model, folder, {**extra_state(), "wall_time_s": wall})

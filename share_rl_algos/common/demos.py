@@ -32,8 +32,7 @@ def load_demonstrations(model, dataset_id: str, root: str | Path, env=None) -> i
 
 def demo_root_for(env_id: str, runs: str | Path = "runs") -> Path:
     """Where :func:`load_scripted_demos` keeps an env's generated demos (one folder per env id)."""
-    name = env_id.split("/")[-1]
-    return Path(runs) / ("demos" if name == "HanDD-AMP-v0" else f"demos_{name}")
+    return Path(runs) / f"demos_{env_id.split('/')[-1]}"
 
 
 def load_scripted_demos(model, env_id: str, root: str | Path, demos: int = 20, vision: bool = True,

@@ -76,6 +76,10 @@ def encode_observations(observations: dict, encoder: ResNet10 | None, image_shif
     return out
 
 
+#: Mixed into a reset seed for the shifts' generator, so it is not the env's own stream.
+_SHIFT_STREAM = 0x5A1F7
+
+
 class EncodedImageWrapper(gym.ObservationWrapper):
     """``obs["image"]`` -> ``obs["image_features"]``: the frozen encoder's feature map.
 
@@ -84,6 +88,8 @@ class EncodedImageWrapper(gym.ObservationWrapper):
     :param image_shifts: randomly shifted copies encoded per frame for augmentation (0 = off).
     :param max_shift: largest shift in pixels (HIL-SERL pads 4 px of a 128 px frame).
     :param seed: seed of the shifts' generator (its own: the env's random stream is untouched).
+        ``reset(seed=s)`` reseeds it from ``s`` too (Gymnasium's convention: a seeded reset fixes all
+        of an env's randomness), so a resumed run whose envs are reset with new seeds draws new shifts.
     """
 
     def __init__(self, env: gym.Env, encoder: ResNet10 | None = None, image_shifts: int = 0, max_shift: int = 4,
@@ -105,6 +111,11 @@ class EncodedImageWrapper(gym.ObservationWrapper):
         if self.image_shifts:
             features[SHIFTED_KEY] = spaces.Box(-np.inf, np.inf, (self.image_shifts, *shape), np.float32)
         self.observation_space = spaces.Dict({**others, **features})
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng([int(seed), _SHIFT_STREAM])
+        return super().reset(seed=seed, options=options)
 
     def observation(self, observation: dict) -> dict:
         batch = {k: np.asarray(v)[None] for k, v in observation.items()}

@@ -118,6 +118,20 @@ def test_extractor_reads_a_random_shift_in_training_and_the_unshifted_map_otherw
     assert bool(match.any(1).all())  # all three maps get picked across the batch
 
 
+def test_a_seeded_reset_reseeds_the_shifts() -> None:
+    # A resumed run resets its envs with new seeds; its shifts must not replay the first run's.
+    raw, _ = gym.make("ShareRL/HanDD-AMP-v1").reset(seed=0)
+    batch = {k: np.asarray(v)[None] for k, v in raw.items()}  # one fixed frame, shifted by each wrapper
+
+    def shifts_after_reset(reset_seed: int) -> np.ndarray:
+        env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v1"), image_shifts=2, seed=0)
+        env.reset(seed=reset_seed)
+        return env.encode_batch(batch)[SHIFTED_KEY]
+
+    np.testing.assert_array_equal(shifts_after_reset(7), shifts_after_reset(7))
+    assert not np.array_equal(shifts_after_reset(7), shifts_after_reset(8))
+
+
 def test_rlpd_trains_with_shifted_features_and_demos() -> None:
     from share_rl_algos import DemoOnlineReplayBuffer
 

@@ -107,11 +107,24 @@ def summarize(results: list[dict]) -> dict[str, dict]:
     return table
 
 
-def markdown(profile: str, table: dict[str, dict]) -> str:
+def env_version(record: dict) -> str:
+    """``v1`` for a record of ``ShareRL/...-v1``; records without ``env_id`` predate it and are all v0."""
+    return str(record.get("env_id") or "-v0").rsplit("-", 1)[-1]
+
+
+#: What a reader must know about an env version's results.
+VERSION_NOTES = {"v0": "v0's success check also accepted a plug pushed down beside the housing (fixed in v1)"}
+
+
+def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozenset({"v1"})) -> str:
     prof = get_profile(profile)
     tick = lambda b: "✓" if b else "✗"  # noqa: E731
+    notes = "".join(f" ({VERSION_NOTES[v]})" for v in sorted(versions) if v in VERSION_NOTES)
     lines = [f"## Profile `{profile}`: {prof.total_steps} env steps per learner, final evaluation "
              f"{prof.final_eval_episodes} deterministic rollouts without interventions, mean ± s.e.m. over seeds",
+             "",
+             f"Envs: {', '.join(sorted(versions))}{notes}."
+             + (" **Mixed env versions: rerun the older rows.**" if len(versions) > 1 else ""),
              "",
              "| Method | Success [%] | Time [s] | Time of successes [s] | Paper success [%] | Paper time [s] | "
              "Structure | Demos | Interventions | Seeds | Env steps | Wall time / run [min] |",
@@ -140,7 +153,7 @@ def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_D
     for p in PROFILES:
         rs = [r for r in records if r.get("profile") == p]
         if rs:
-            sections[p] = markdown(p, summarize(rs))
+            sections[p] = markdown(p, summarize(rs), {env_version(r) for r in rs})
     header = ("# Table 1 in simulation\n\nRegenerate with `python -m benchmarks.table1 --profile <profile>`. "
               "Paper columns: the SHaRe-RL paper's Table 1 (real robot, 3 h budget). Time: cycle time from the "
               "start of the rollout, approach included, until success or the timeout (paper definition). In our "

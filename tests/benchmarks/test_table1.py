@@ -130,3 +130,20 @@ def test_tiny_table1_end_to_end(tmp_path):
     table1.main(["--profile", "tiny", "--collect", "--run-root", str(tmp_path / "runs"), "--results-dir", str(out),
                  "--no-figures"])
     assert json.loads((out / "table1.json").read_text())["records"] == records
+
+
+def test_each_section_names_its_env_version_and_flags_a_mix(tmp_path):
+    """Results of the v0 envs (before env_id was recorded) must not pass for v1 results."""
+    run = {"seed": 0, "success_rate": 1.0, "cycle_time_s": 9.0, "cycle_time_success_s": 9.0, "env_steps": 0,
+           "wall_time_s": 1.0}
+    old = [{**run, "row": "Human", "profile": "quick"}]  # written before records carried env_id
+    table1.write_table("quick", old, tmp_path)
+    new = [{**run, "row": row, "profile": "tiny", "env_id": "ShareRL/HanDD-AMP-v1"} for row in ("Human", "Random")]
+    table1.write_table("tiny", new, tmp_path)
+    sections = (tmp_path / "table1.md").read_text().split("## Profile ")
+    quick, tiny = (next(s for s in sections if s.startswith(f"`{p}`")) for p in ("quick", "tiny"))
+    assert "Envs: v0 (v0's success check also accepted a plug pushed down beside the housing" in quick
+    assert "Envs: v1." in tiny and "Mixed" not in tiny
+    table1.write_table("tiny", [new[0], {**run, "row": "Random", "profile": "tiny"}], tmp_path)
+    assert "Envs: v0, v1 (v0's" in (tmp_path / "table1.md").read_text() and "Mixed env versions" in (
+        tmp_path / "table1.md").read_text()

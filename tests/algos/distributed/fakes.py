@@ -20,18 +20,23 @@ class TaggedEnv(gym.Env):
     """obs = (actor tag, episode uid, t); episodes last ``length`` steps (odd uids end by truncation:
     every other episode of an env).
 
+    ``hang_once_marker``: a file path; the first env (across processes) to reach step 5 of an
+    episode creates it and then hangs in ``step`` (a stuck simulator), later ones run normally.
+
     A fake operator intervenes on steps with ``t % 3 == 1``: ``info["intervention"]`` and
     ``info["executed_action"]`` follow the :class:`~share_rl_envs.hil.InterventionWrapper` contract.
     ``reuse_obs`` returns the same array from every ``reset``/``step``, overwritten in place (as
     envs with preallocated observation buffers do).
     """
 
-    def __init__(self, tag: float = 0.0, length: int = 23, step_sleep_s: float = 0.0, reuse_obs: bool = False) -> None:
+    def __init__(self, tag: float = 0.0, length: int = 23, step_sleep_s: float = 0.0, reuse_obs: bool = False,
+                 hang_once_marker: str | None = None) -> None:
         self.observation_space = spaces.Box(-np.inf, np.inf, (3,), np.float32)
         self.action_space = spaces.Box(-2.0, 2.0, (1,), np.float32)
         self.tag, self.length, self.step_sleep_s = float(tag), int(length), float(step_sleep_s)
         self._uid, self._t, self._interventions, self._resets = 0.0, 0, 0, 0
         self._buffer = np.zeros(3, np.float32) if reuse_obs else None
+        self.hang_once_marker = hang_once_marker
 
     def _obs(self) -> np.ndarray:
         obs = np.array([self.tag, self._uid, self._t], dtype=np.float32)
@@ -51,6 +56,13 @@ class TaggedEnv(gym.Env):
     def step(self, action):
         if self.step_sleep_s:
             time.sleep(self.step_sleep_s)
+        if self.hang_once_marker is not None and self._t == 5:
+            try:
+                open(self.hang_once_marker, "x").close()  # atomic: only one env ever hangs
+            except FileExistsError:
+                pass
+            else:
+                time.sleep(3600)
         intervened = self._t % 3 == 1
         self._interventions += int(intervened)
         executed = np.array([EXECUTED], np.float32) if intervened else np.asarray(action, np.float32)
@@ -67,5 +79,6 @@ class TaggedEnv(gym.Env):
         return self._obs(), float(terminated), terminated, truncated, info
 
 
-def tagged_env(tag: float, length: int = 23, step_sleep_s: float = 0.0, reuse_obs: bool = False) -> gym.Env:
-    return TaggedEnv(tag, length, step_sleep_s, reuse_obs)
+def tagged_env(tag: float, length: int = 23, step_sleep_s: float = 0.0, reuse_obs: bool = False,
+               hang_once_marker: str | None = None) -> gym.Env:
+    return TaggedEnv(tag, length, step_sleep_s, reuse_obs, hang_once_marker)

@@ -155,6 +155,12 @@ def test_weight_broadcast_reaches_actors_and_logs(tmp_path) -> None:
                for e in metrics.episodes)
 
 
+def restarted_and_committed(trainer: DistributedTrainer, i: int) -> bool:
+    """Actor ``i`` was restarted and its new incarnation committed an episode."""
+    last = trainer.incarnations[i][-1]
+    return len(trainer.incarnations[i]) > 1 and any(h["actor"] == i and h["incarnation"] == last for h in trainer.history)
+
+
 class KillActor0(BaseCallback):
     """Kill actor 0's process mid-episode once; stop when its restarted incarnation committed an episode."""
 
@@ -169,9 +175,7 @@ class KillActor0(BaseCallback):
             self.killed_at = self.num_timesteps
             self.staged_at_kill = t.assembler.staged_steps(0)
             ray.kill(t.actors[0], no_restart=False)
-        back = len(t.incarnations[0]) > 1 and any(h["actor"] == 0 and h["incarnation"] == t.incarnations[0][-1]
-                                                  for h in t.history)
-        return not back
+        return not restarted_and_committed(t, 0)
 
 
 def test_killed_actor_restarts_and_no_partial_episode_is_stored() -> None:
@@ -194,6 +198,35 @@ def test_killed_actor_restarts_and_no_partial_episode_is_stored() -> None:
     incarnations = {h["incarnation"] for h in trainer.history if h["actor"] == 0}
     assert incarnations == set(trainer.incarnations[0]) and len(incarnations) == 2
     assert all(h["length"] == LENGTH for h in trainer.history)
+
+
+class UntilActor0Restarted(BaseCallback):
+    def __init__(self, trainer: DistributedTrainer) -> None:
+        super().__init__()
+        self.trainer = trainer
+
+    def _on_step(self) -> bool:
+        return not restarted_and_committed(self.trainer, 0)
+
+
+def test_actor_stuck_in_step_is_killed_and_restarted(tmp_path) -> None:
+    marker = tmp_path / "hung"
+    model = make_model("online")
+    stuck = [functools.partial(fakes.tagged_env, 0.0, LENGTH, 0.002, False, str(marker)),
+             functools.partial(fakes.tagged_env, 1.0, LENGTH, 0.002)]
+    trainer = DistributedTrainer(model, stuck, chunk_steps=5, name="stall", actor_num_cpus=0.5, stall_timeout_s=2.0)
+    try:
+        with pytest.warns(RuntimeWarning, match="actor 0 .*answered no request.*killing it"):
+            trainer.learn(30_000, callback=UntilActor0Restarted(trainer))
+        stats = trainer.stats()
+    finally:
+        trainer.close()
+    assert marker.exists(), "the fake env never hung: the test did not test the stall path"
+    assert model.num_timesteps < 30_000, "the stuck actor never came back"
+    assert stats["actor_restarts"] == 1 and stats["actors_alive"] == 2 and stats["discarded_steps"] >= 5
+    groups = episodes_in(stored(model.replay_buffer.online)[0])
+    assert all(sorted(ts) == list(range(LENGTH)) for ts in groups.values()), "the stuck episode was stored in part"
+    assert stats["committed_steps"] == model.num_timesteps == model.replay_buffer.online_size
 
 
 def test_learner_restart_resumes_from_checkpoint_and_actors_reconnect(tmp_path) -> None:

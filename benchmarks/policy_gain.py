@@ -5,7 +5,8 @@ deterministic policy out on the evaluation start poses, and fits, over the steps
 within 2 mm and 4 deg of the slot axis, ``action = slope * error + bias`` per learned axis
 (x, y in mm, c in deg; action in the env's [-1, 1] units). The scripted operator's guide commands
 ``-4/s * error``, i.e. a slope of -0.2 per mm and -0.093 per deg in these units. Also records
-each rollout's outcome, AMP2 steps and final pose (privileged sim state, for analysis only).
+each rollout's outcome, AMP2 steps and final pose (privileged sim state, for analysis only), and the
+scripted expert's AMP2 steps from the same start poses (what sets the Human row's cycle time).
 
     python -m benchmarks.policy_gain SHaRe-RL --seed 0 --profile paper [--episodes 10]
 """
@@ -19,8 +20,8 @@ import torch as th
 
 from benchmarks._results import merge_results
 from benchmarks.configs import get_row
-from benchmarks.train import RUN_ROOT, run_dir
-from share_rl_algos.baselines import baseline_class, make_env
+from benchmarks.train import RUN_ROOT, controller_policy, run_dir
+from share_rl_algos.baselines import baseline_class, env_id, make_env
 from share_rl_algos.vision import load_encoder
 from share_rl_envs.tasks.oracles import AMPGuide
 
@@ -36,6 +37,21 @@ def operator_slopes(env) -> dict[str, float]:
         twist[index] = -(guide.yaw_gain if name == "c" else guide.gain) / unit  # 1 mm or 1 deg of error
         slopes[name] = float(spec.to_action(twist[list(spec.indices)])[j])
     return slopes
+
+
+def operator_amp_steps(row: str, seed: int, episodes: int) -> list[int]:
+    """AMP2 steps of the scripted expert (the Human row) from the same start poses, for comparison."""
+    env = make_env(get_row(row).learner, vision=False, training=False, seed=seed)
+    policy, env = controller_policy("expert", env, seed)
+    counts = []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=10_000 + seed * 1000 + k)
+        done, n = False, 0
+        while not done:
+            obs, _, terminated, truncated, _ = env.step(policy(obs))
+            done, n = terminated or truncated, n + 1
+        counts.append(n)
+    return counts
 
 
 def measure(row: str, seed: int, profile: str, episodes: int) -> dict:
@@ -67,9 +83,10 @@ def measure(row: str, seed: int, profile: str, episodes: int) -> dict:
             continue
         slope, bias = np.polyfit(err, act, 1)
         fits[name] = {"slope": float(slope), "bias": float(bias), "corr": float(np.corrcoef(err, act)[0, 1])}
-    return {"row": row, "seed": seed, "profile": profile, "episodes": episodes, "near_steps": int(near.sum()),
+    return {"row": row, "seed": seed, "profile": profile, "env_id": env_id(cfg.learner), "episodes": episodes, "near_steps": int(near.sum()),
             "fit": fits, "operator_slope": operator_slopes(env),
-            "success_rate": float(np.mean([r["success"] for r in rollouts])), "rollouts": rollouts}
+            "success_rate": float(np.mean([r["success"] for r in rollouts])), "rollouts": rollouts,
+            "operator_amp_steps": operator_amp_steps(row, seed, episodes) if cfg.structured else None}
 
 
 def main() -> None:
@@ -88,7 +105,8 @@ def main() -> None:
             continue
         print(f"{name}: slope {fit['slope']:+.4f}/unit (operator {record['operator_slope'][name]:+.4f}), "
               f"bias {fit['bias']:+.4f}, corr {fit['corr']:.2f}")
-    print(f"success {record['success_rate']:.2f}; AMP2 steps {[r['amp_steps'] for r in record['rollouts']]}")
+    print(f"success {record['success_rate']:.2f}; AMP2 steps {[r['amp_steps'] for r in record['rollouts']]} "
+          f"(scripted expert: {record['operator_amp_steps']})")
     same = lambda r: (r["row"], r["seed"], r["profile"]) == (args.row, args.seed, args.profile)  # noqa: E731
     merge_results("policy_gain", [record], same)
 

@@ -107,13 +107,19 @@ def forces(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Path |
     ax2.set_ylabel("TCP z [mm]")
     ax2.set_xlabel("time since rollout start [s]")
     prims = [s["primitive"] for s in trace]
+    dt = float(np.median(np.diff(t))) if len(t) > 2 else 0.1
+    for i in np.flatnonzero(np.diff(t) > 2.5 * dt):  # unlearned primitives run inside one env step
+        for ax in (ax1, ax2):
+            ax.axvspan(t[i], t[i + 1], color="0.92", zorder=0)
+        ax1.text(0.5 * (t[i] + t[i + 1]), ax1.get_ylim()[1] * 0.6, "unlearned primitives inside one env step\n"
+                 "(its max force plotted at the end)", fontsize=8, ha="center", va="center")
     for i in range(1, len(prims)):
         if prims[i] != prims[i - 1]:
             for ax in (ax1, ax2):
                 ax.axvline(t[i], color="0.7", lw=0.8)
             ax2.text(t[i], ax2.get_ylim()[1], prims[i], fontsize=7, rotation=90, va="top")
     fig.suptitle(f"SHaRe-RL final-evaluation rollout (seed {runs[0]['seed']}, profile '{profile}', "
-                 f"{'inserted' if runs[0].get('episode_success', [False])[0] else 'failed'}): measured contact force vs the "
+                 f"{'inserted' if runs[0].get('episode_success', [False])[0] else 'failed'}):\nmeasured contact force vs the "
                  "limit on the commanded wrench")
     fig.tight_layout()
     return _save(fig, out / f"forces_{profile}.png")

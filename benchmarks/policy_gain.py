@@ -8,7 +8,7 @@ within 2 mm and 4 deg of the slot axis, ``action = slope * error + bias`` per le
 each rollout's outcome, AMP2 steps and final pose (privileged sim state, for analysis only), and the
 scripted expert's AMP2 steps from the same start poses (what sets the Human row's cycle time).
 
-    python -m benchmarks.policy_gain SHaRe-RL --seed 0 --profile paper [--episodes 10]
+    python -m benchmarks.policy_gain SHaRe-RL --seed 0 --profile paper [--episodes 10] [--connector wide]
 """
 
 from __future__ import annotations
@@ -39,9 +39,9 @@ def operator_slopes(env) -> dict[str, float]:
     return slopes
 
 
-def operator_amp_steps(row: str, seed: int, episodes: int) -> list[int]:
+def operator_amp_steps(row: str, seed: int, episodes: int, connector: str = "handd") -> list[int]:
     """AMP2 steps of the scripted expert (the Human row) from the same start poses, for comparison."""
-    env = make_env(get_row(row).learner, vision=False, training=False, seed=seed)
+    env = make_env(get_row(row).learner, vision=False, connector=connector, training=False, seed=seed)
     policy, env = controller_policy("expert", env, seed)
     counts = []
     for k in range(episodes):
@@ -54,12 +54,14 @@ def operator_amp_steps(row: str, seed: int, episodes: int) -> list[int]:
     return counts
 
 
-def measure(row: str, seed: int, profile: str, episodes: int) -> dict:
+def measure(row: str, seed: int, profile: str, episodes: int, connector: str = "handd") -> dict:
+    """Roll the run's final policy out on ``connector`` (``handd``: its training connector; ``wide``,
+    ``twin_key``: zero-shot) and fit its near-slot gain; see the module docstring."""
     cfg = get_row(row)
     folder = run_dir(row, seed, profile, RUN_ROOT)
     encoder = load_encoder() if cfg.vision else None
     model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
-    env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
+    env = make_env(cfg.learner, vision=cfg.vision, connector=connector, training=False, seed=seed, encoder=encoder,
                    image_shifts=cfg.image_shifts)
     steps, rollouts = [], []
     for k in range(episodes):
@@ -83,10 +85,11 @@ def measure(row: str, seed: int, profile: str, episodes: int) -> dict:
             continue
         slope, bias = np.polyfit(err, act, 1)
         fits[name] = {"slope": float(slope), "bias": float(bias), "corr": float(np.corrcoef(err, act)[0, 1])}
-    return {"row": row, "seed": seed, "profile": profile, "env_id": env_id(cfg.learner), "episodes": episodes, "near_steps": int(near.sum()),
+    return {"row": row, "seed": seed, "profile": profile, "env_id": env_id(cfg.learner, connector),
+            "connector": connector, "episodes": episodes, "near_steps": int(near.sum()),
             "fit": fits, "operator_slope": operator_slopes(env),
             "success_rate": float(np.mean([r["success"] for r in rollouts])), "rollouts": rollouts,
-            "operator_amp_steps": operator_amp_steps(row, seed, episodes) if cfg.structured else None}
+            "operator_amp_steps": operator_amp_steps(row, seed, episodes, connector) if cfg.structured else None}
 
 
 def main() -> None:
@@ -96,9 +99,11 @@ def main() -> None:
     parser.add_argument("--profile", default="paper")
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--connector", default="handd", choices=("handd", "wide", "twin_key"),
+                        help="roll out on this connector (the unseen ones test zero-shot transfer)")
     args = parser.parse_args()
     th.set_num_threads(args.threads)
-    record = measure(args.row, args.seed, args.profile, args.episodes)
+    record = measure(args.row, args.seed, args.profile, args.episodes, args.connector)
     for name, fit in record["fit"].items():
         if fit["slope"] is None:
             print(f"{name}: fewer than 3 steps near the slot axis, no fit")
@@ -107,7 +112,8 @@ def main() -> None:
               f"bias {fit['bias']:+.4f}, corr {fit['corr']:.2f}")
     print(f"success {record['success_rate']:.2f}; AMP2 steps {[r['amp_steps'] for r in record['rollouts']]} "
           f"(scripted expert: {record['operator_amp_steps']})")
-    same = lambda r: (r["row"], r["seed"], r["profile"]) == (args.row, args.seed, args.profile)  # noqa: E731
+    key = lambda r: (r["row"], r["seed"], r["profile"], r.get("connector", "handd"))  # noqa: E731
+    same = lambda r: key(r) == key(record)  # noqa: E731
     merge_results("policy_gain", [record], same)
 
 

@@ -77,6 +77,9 @@ class ScriptedOperator:
     :param correction_steps: longest correction, steps.
     :param handback_tolerance: lateral error (m) below which a correction may end early (also
         needs yaw within 1 deg and the plug within ``handback_depth`` of AMP2's exit height).
+        Where the policy also commands z (6-DoF envs) a correction runs to the end of the episode:
+        nothing pushes the plug through the latch after a hand-back but the policy, so the
+        operator finishes the insertion, as a person would.
     :param handback_depth: how far above AMP2's exit the operator hands back, m.
     :param cooldown_steps: steps after a correction before the operator may take over again.
     :param yaw_tolerance: |c| error (rad) beyond which a plug jammed in contact counts as misaligned
@@ -141,7 +144,15 @@ class ScriptedOperator:
         w = self.stuck_window
         stuck = (len(depths) > w and in_contact and misaligned and depths[-1 - w] - depths[-1] < 0.2e-3
                  and errors[-1 - w] - errors[-1] < 0.5e-3 and yaws[-1 - w] - yaws[-1] < np.radians(0.5))
-        return drifting or stuck or stalled
+        # hovering (z learned, 6-DoF): aligned or not, the plug has not gone 1 mm deeper in
+        # stuck_window steps. In AMP envs MP-Net force control pushes z; here only the policy can.
+        hovering = (self._z_learned(env) and len(depths) > w and not sim.is_seated()
+                    and depths[-1 - w] - depths[-1] < 1e-3)
+        return drifting or stuck or stalled or hovering
+
+    @staticmethod
+    def _z_learned(env) -> bool:
+        return 2 in env.unwrapped.action_spec.indices
 
     # ------------------------------------------------------------------ what to command
 
@@ -178,6 +189,8 @@ class ScriptedOperator:
         mm above where AMP2 ends - an operator who took over finishes the insertion; handing back at the
         slot's mouth let a still-poor policy wedge the plug against the walls until the time ran out."""
         u = env.unwrapped
+        if self._z_learned(env):
+            return False  # see handback_tolerance: the operator finishes a 6-DoF insertion
         x, y, z, _, _, c = u.sim.tcp_pose6()
         deep = z < -(u.connector.depth - u.net_params.amp_exit_height - self.handback_depth)
         return bool(np.hypot(x, y) < self.handback_tolerance and abs(c) < np.radians(1.0) and deep)
@@ -200,7 +213,8 @@ class ScriptedOperator:
                 return None
             return self._command(env)
         if self._off_track(env):
-            self._correcting = self.correction_steps - 1
+            # 6-DoF: to the end of the episode (see handback_tolerance)
+            self._correcting = (env.unwrapped.max_episode_steps if self._z_learned(env) else self.correction_steps) - 1
             self._delay.clear()
             self._axis = None
             return self._command(env)

@@ -132,6 +132,26 @@ def test_corrective_operator_corrects_a_centred_but_turned_plug_resting_on_the_h
     assert abs(c) < np.radians(3.0), "the correction turns the plug towards the slot"
 
 
+def test_corrective_operator_finishes_a_6dof_insertion_for_a_policy_that_does_nothing() -> None:
+    """In 6-DoF envs only the policy pushes z: an operator that hands back once aligned (as in AMP
+    envs) left every corrected episode hovering, and HIL-SERL's online data held no success."""
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-6DoF-v1", vision=False), ScriptedOperator("corrective", seed=0))
+    still = np.zeros(6, dtype=np.float32)
+    outcomes = []
+    for k in range(6):
+        env.reset(seed=k)
+        flags, done = [], False
+        while not done:
+            _, _, terminated, truncated, info = env.step(still)
+            flags.append(info["intervention"])
+            done = terminated or truncated
+        assert not any(flags[:15]), "the operator first waits to see the plug hover"
+        i = flags.index(True)
+        assert all(flags[i:]), "once it took over, it finishes: no hand-back in 6-DoF"
+        outcomes.append(info["is_success"])
+    assert sum(outcomes) >= 2
+
+
 def test_works_under_an_sb3_vec_env() -> None:
     op = FixedOperator({1}, [0.01, 0, 0, 0, 0, 0])
     venv = DummyVecEnv([lambda: InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), op)])

@@ -20,9 +20,10 @@ import torch as th
 
 from benchmarks._results import merge_results
 from benchmarks.configs import get_row
-from benchmarks.train import RUN_ROOT, controller_policy, run_dir
+from benchmarks.train import RUN_ROOT, controller_policy, eval_seed, run_dir
 from share_rl_algos.baselines import baseline_class, env_id, make_env
 from share_rl_algos.vision import load_encoder
+from share_rl_envs.sim.connectors import CONNECTORS
 from share_rl_envs.tasks.oracles import AMPGuide
 
 AXES = (("x", 0, 1e3), ("y", 1, 1e3), ("c", 5, float(np.degrees(1.0))))  # name, pose index, to mm / deg
@@ -45,7 +46,7 @@ def operator_amp_steps(row: str, seed: int, episodes: int, connector: str = "han
     policy, env = controller_policy("expert", env, seed)
     counts = []
     for k in range(episodes):
-        obs, _ = env.reset(seed=10_000 + seed * 1000 + k)
+        obs, _ = env.reset(seed=eval_seed(seed, k))
         done, n = False, 0
         while not done:
             obs, _, terminated, truncated, _ = env.step(policy(obs))
@@ -65,7 +66,7 @@ def measure(row: str, seed: int, profile: str, episodes: int, connector: str = "
                    image_shifts=cfg.image_shifts)
     steps, rollouts = [], []
     for k in range(episodes):
-        obs, info = env.reset(seed=10_000 + seed * 1000 + k)  # the evaluation start poses (benchmarks.train)
+        obs, info = env.reset(seed=eval_seed(seed, k))  # the evaluation start poses
         sim, done, n = env.unwrapped.sim, False, 0
         while not done:
             action = model.predict(obs, deterministic=True)[0]
@@ -99,7 +100,7 @@ def main() -> None:
     parser.add_argument("--profile", default="paper")
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--connector", default="handd", choices=("handd", "wide", "twin_key"),
+    parser.add_argument("--connector", default="handd", choices=sorted(CONNECTORS),
                         help="roll out on this connector (the unseen ones test zero-shot transfer)")
     args = parser.parse_args()
     th.set_num_threads(args.threads)

@@ -19,7 +19,7 @@ from PIL import Image
 
 from benchmarks._results import RESULTS_DIR
 from benchmarks.configs import get_row
-from benchmarks.train import RUN_ROOT, run_dir
+from benchmarks.train import RUN_ROOT, eval_seed, run_dir
 from share_rl_algos.baselines import baseline_class, make_env
 from share_rl_algos.vision import load_encoder
 
@@ -33,7 +33,7 @@ def rollout_frames(row: str, seed: int, profile: str, size: int, root: Path = RU
     model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
     env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed,
                    encoder=load_encoder() if cfg.vision else None, render_mode="rgb_array", render_size=size)
-    obs, _ = env.reset(seed=10_000 + seed * 1000)
+    obs, _ = env.reset(seed=eval_seed(seed, 0))  # the first evaluation start pose
     frames, done, info = [env.render()], False, {}
     while not done:
         obs, _, terminated, truncated, info = env.step(model.predict(obs, deterministic=True)[0])

@@ -63,6 +63,11 @@ def peak_rss_mb() -> float:
 
 # ---------------------------------------------------------------------------- evaluation
 
+def eval_seed(seed: int, episode: int) -> int:
+    """Reset seed of evaluation rollout ``episode`` of run seed ``seed`` (disjoint from training resets)."""
+    return 10_000 + seed * 1000 + episode
+
+
 def model_policy(model: BaseAlgorithm) -> Policy:
     return lambda obs: model.predict(obs, deterministic=True)[0]
 
@@ -75,7 +80,7 @@ def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trac
     """
     successes, cycles, trace = [], [], []
     for k in range(episodes):
-        obs, info = env.reset(seed=10_000 + seed * 1000 + k)
+        obs, info = env.reset(seed=eval_seed(seed, k))
         u = env.unwrapped
         # a failed rollout counts as timed out (the paper's definition), also when it ended early
         # (left the workspace): otherwise failing fast would look like inserting fast

@@ -33,7 +33,7 @@ DEFAULT_SEEDS = (0, 1)
 #: Fields of a run's result.json that go into table1.json (the bulky occupancy and trace stay in runs/).
 RECORD_FIELDS = ("row", "seed", "profile", "env_id", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
                  "wall_time_s", "final_intervention_rate", "steps_to_95", "wall_time_to_95_s", "peak_rss_mb",
-                 "episodes", "threads", "jobs", "curve")
+                 "episodes", "threads", "jobs", "train_git_revs", "curve")
 
 
 # ---------------------------------------------------------------------------- running
@@ -116,7 +116,23 @@ def env_version(record: dict) -> str:
 VERSION_NOTES = {"v0": "v0's success check also accepted a plug pushed down beside the housing (fixed in v1)"}
 
 
-def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozenset({"v1"})) -> str:
+def checkouts_line(records: list[dict]) -> str:
+    """Which commits trained which rows (records before ``train_git_revs`` existed: "not recorded")."""
+    rows_by_rev: dict[str, list[str]] = {}
+    for r in records:
+        for rev in r.get("train_git_revs") or ["not recorded"]:
+            short = rev if rev == "not recorded" else rev[:7] + ("+dirty" if rev.endswith("+dirty") else "")
+            names = rows_by_rev.setdefault(short, [])
+            if r["row"] not in names:
+                names.append(r["row"])
+    order = {row: i for i, row in enumerate(ROWS)}
+    parts = [f"`{rev}` {', '.join(sorted(names, key=lambda n: order.get(n, len(order))))}"
+             for rev, names in sorted(rows_by_rev.items(), key=lambda kv: kv[0] == "not recorded")]
+    return "Trained from commits: " + "; ".join(parts) + "."
+
+
+def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozenset({"v1"}),
+             checkouts: str = "") -> str:
     prof = get_profile(profile)
     tick = lambda b: "✓" if b else "✗"  # noqa: E731
     notes = "".join(f" ({VERSION_NOTES[v]})" for v in sorted(versions) if v in VERSION_NOTES)
@@ -125,6 +141,7 @@ def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozense
              "",
              f"Envs: {', '.join(sorted(versions))}{notes}."
              + (" **Mixed env versions: rerun the older rows.**" if len(versions) > 1 else ""),
+             *(["", checkouts] if checkouts else []),
              "",
              "| Method | Success [%] | Time [s] | Time of successes [s] | Paper success [%] | Paper time [s] | "
              "Structure | Demos | Interventions | Seeds | Env steps | Wall time / run [min] |",
@@ -153,7 +170,7 @@ def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_D
     for p in PROFILES:
         rs = [r for r in records if r.get("profile") == p]
         if rs:
-            sections[p] = markdown(p, summarize(rs), {env_version(r) for r in rs})
+            sections[p] = markdown(p, summarize(rs), {env_version(r) for r in rs}, checkouts_line(rs))
     header = ("# Table 1 in simulation\n\nRegenerate with `python -m benchmarks.table1 --profile <profile>`. "
               "Paper columns: the SHaRe-RL paper's Table 1 (real robot, 3 h budget). Time: cycle time from the "
               "start of the rollout, approach included, until success or the timeout (paper definition). In our "

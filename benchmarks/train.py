@@ -37,6 +37,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 
+from benchmarks._results import git_rev
 from benchmarks.configs import PROFILES, ROWS, Profile, RowConfig, get_profile, get_row
 from share_rl_algos.baselines import BASELINES, baseline_class, env_id, make_baseline, make_env
 from share_rl_algos.common.callbacks import CheckpointCallback, TaskMetricsCallback, save_checkpoint, write_atomically
@@ -234,6 +235,10 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
             state["demo_transitions"] = load_scripted_demos(model, env_id, demo_root_for(env_id, ROOT / "runs"),
                                                             cfg.demos, cfg.vision, encoder, cfg.image_shifts, seed)
     _configure_logger(model, folder)
+    # every checkout this run trained from (a resumed run may span commits): result provenance
+    git_revs: list = state.get("git_revs", [])
+    if not git_revs or git_revs[-1] != git_rev():
+        git_revs.append(git_rev())
     history: list = state.get("history", [])
     occupancy: list = [tuple(p) for p in state.get("occupancy", [])]
     metrics = TaskMetricsCallback()
@@ -242,7 +247,7 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
 
     def extra_state() -> dict:
         return {"history": history, "occupancy": occupancy, "wall_time_s": evaluator.wall_time(),
-                "demo_transitions": state.get("demo_transitions", 0)}
+                "demo_transitions": state.get("demo_transitions", 0), "git_revs": git_revs}
 
     callbacks = [metrics, evaluator, OccupancyCallback(occupancy),
                  CheckpointCallback(profile.checkpoint_every, folder, extra_state=extra_state)]
@@ -256,7 +261,7 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     wall = evaluator.wall_time()
     save_checkpoint(model, folder, {**extra_state(), "wall_time_s": wall})
 
-    return {"env_steps": int(model.num_timesteps), "wall_time_s": wall, "curve": history,
+    return {"env_steps": int(model.num_timesteps), "wall_time_s": wall, "curve": history, "train_git_revs": git_revs,
             "gradient_steps": int(getattr(model, "_n_updates", 0)),
             "occupancy": occupancy, "peak_rss_mb": peak_rss_mb(),
             "final_intervention_rate": history[-1]["intervention_rate"] if history else None,
@@ -289,7 +294,7 @@ def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT) -> dict
         model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
         eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
                             image_shifts=cfg.image_shifts)
-        record.update(final_evaluation(cfg, model, seed, prof, encoder, eval_env))
+        record.update(final_evaluation(cfg, model, seed, prof, encoder, eval_env), reevaluated_git_rev=git_rev())
     else:
         record.update({k: v for k, v in evaluate_controller(cfg, seed, prof).items() if k != "wall_time_s"})
     return _write_result(folder, record)
@@ -307,7 +312,7 @@ def evaluate_controller(cfg: RowConfig, seed: int, profile: Profile) -> dict:
     env = make_env("SHaRe-RL", vision=False, training=False, seed=seed)
     policy, env = controller_policy(cfg.controller, env, seed)
     result = evaluate(policy, env, profile.final_eval_episodes, seed, record_trace=True)
-    return {"env_steps": 0, "wall_time_s": time.perf_counter() - start, **result}
+    return {"env_steps": 0, "wall_time_s": time.perf_counter() - start, "train_git_revs": [git_rev()], **result}
 
 
 def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, root: Path = RUN_ROOT,

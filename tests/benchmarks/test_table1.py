@@ -54,6 +54,7 @@ def test_a_finished_run_resumes_without_retraining_and_refuses_to_overwrite(tmp_
     again = train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1, resume=True)
     assert again["env_steps"] == first["env_steps"]
     assert again["curve"] == first["curve"]  # history restored from the checkpoint, no step trained twice
+    assert again["train_git_revs"] == first["train_git_revs"] == [train.git_rev()]  # same checkout: one entry
     assert again["wall_time_s"] >= first["wall_time_s"] - 1e-6
     redone = train.reevaluate("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path)
     assert redone["episode_success"] == first["episode_success"]  # deterministic policy, same eval seeds
@@ -120,8 +121,10 @@ def test_tiny_table1_end_to_end(tmp_path):
         assert 0.0 <= r["success_rate"] <= 1.0
         assert r["cycle_time_s"] > 0 and r["wall_time_s"] >= 0
         assert r["env_steps"] >= (PROFILES["tiny"].total_steps if ROWS[r["row"]].trains else 0)
+        assert r["train_git_revs"] == [train.git_rev()]
     md = (out / "table1.md").read_text()
     assert all(f"| {row} |" in md for row in ROWS)
+    assert "Trained from commits: `" in md and "not recorded" not in md
     gen = json.loads((out / "generalization.json").read_text())["records"]
     assert {g["connector"] for g in gen} == {"handd", "wide", "twin_key"}
     for name in ("table1_curves_tiny", "occupancy_tiny", "forces_tiny", "generalization_tiny"):
@@ -147,3 +150,10 @@ def test_each_section_names_its_env_version_and_flags_a_mix(tmp_path):
     table1.write_table("tiny", [new[0], {**run, "row": "Random", "profile": "tiny"}], tmp_path)
     assert "Envs: v0, v1 (v0's" in (tmp_path / "table1.md").read_text() and "Mixed env versions" in (
         tmp_path / "table1.md").read_text()
+
+
+def test_checkouts_line_names_each_commit_s_rows_and_the_unrecorded_ones():
+    records = [{"row": "SHaRe-RL", "train_git_revs": ["a" * 40, "b" * 40 + "+dirty"]},
+               {"row": "Human", "train_git_revs": ["a" * 40]}, {"row": "SHaRe-RL_PPO"}]
+    assert table1.checkouts_line(records) == (
+        "Trained from commits: `aaaaaaa` SHaRe-RL, Human; `bbbbbbb+dirty` SHaRe-RL; `not recorded` SHaRe-RL_PPO.")

@@ -20,7 +20,6 @@ Writes ``benchmarks/results/share_rl_variants.json`` (records: ``variant``, ``pr
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -30,10 +29,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from benchmarks._results import RESULTS_DIR, merge_results  # noqa: E402
+from benchmarks._results import merge_results  # noqa: E402
 from benchmarks.configs import VARIANTS, get_row  # noqa: E402
-from benchmarks.table1 import load_results, run_all, sem  # noqa: E402
-from benchmarks.train import RUN_ROOT  # noqa: E402
+from benchmarks.table1 import arms_parser, load_results, run_all, sem  # noqa: E402
+from benchmarks.table1_figures import save_figure  # noqa: E402
 from share_rl_algos.rlpd.presets import DEFAULT_PRESET  # noqa: E402
 
 PROFILE = "equal-wall"
@@ -94,21 +93,11 @@ def figure(records: list[dict], out: Path) -> Path:
     ax_final.set_ylim(0, 105)
     fig.suptitle("SHaRe-RL variants at equal wall time (15 min of training per run)")
     fig.tight_layout()
-    path = out / "share_rl_variants.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out / "share_rl_variants.png")
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--arms", nargs="+", default=ARMS, choices=ARMS)
-    parser.add_argument("--profile", default=PROFILE, help="the budget (default: equal-wall; tiny to smoke-test)")
-    parser.add_argument("--collect", action="store_true")
-    parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
-    parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
+    parser = arms_parser(__doc__, ARMS, PROFILE)
     args = parser.parse_args(argv)
     failed = [] if args.collect else run_all(args.arms, args.seeds, args.profile, args.jobs, args.run_root)
     records = [record(r) for r in load_results(args.profile, args.run_root) if r["row"] in ARMS]

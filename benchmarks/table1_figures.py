@@ -55,7 +55,7 @@ def learning_curves(profile: str, results: list[dict], out: Path = RESULTS_DIR) 
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(f"Learning curves, profile '{profile}' (deterministic evals without interventions; mean ± s.e.m.)")
     fig.tight_layout()
-    return _save(fig, out / f"table1_curves_{profile}.png")
+    return save_figure(fig, out / f"table1_curves_{profile}.png")
 
 
 def occupancy(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Path | None:
@@ -83,7 +83,7 @@ def occupancy(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Pat
     axes[0].legend(loc="upper right", fontsize=8)
     fig.suptitle(f"State-space occupancy during training (profile '{profile}', all seeds)")
     fig.tight_layout()
-    return _save(fig, out / f"occupancy_{profile}.png")
+    return save_figure(fig, out / f"occupancy_{profile}.png")
 
 
 def forces(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Path | None:
@@ -122,7 +122,7 @@ def forces(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Path |
                  f"{'inserted' if runs[0].get('episode_success', [False])[0] else 'failed'}):\nmeasured contact force vs the "
                  "limit on the commanded wrench")
     fig.tight_layout()
-    return _save(fig, out / f"forces_{profile}.png")
+    return save_figure(fig, out / f"forces_{profile}.png")
 
 
 def generalization(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Path | None:
@@ -142,7 +142,7 @@ def generalization(profile: str, results: list[dict], out: Path = RESULTS_DIR) -
         ax.set_ylabel(label)
     fig.suptitle(f"Zero-shot on unseen connectors (SHaRe-RL trained on HanDD, profile '{profile}')")
     fig.tight_layout()
-    return _save(fig, out / f"generalization_{profile}.png")
+    return save_figure(fig, out / f"generalization_{profile}.png")
 
 
 def make_figures(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> list[Path]:
@@ -152,7 +152,7 @@ def make_figures(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> 
     return [p for p in made if p is not None]
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

@@ -134,6 +134,15 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
               description="plain-BC SHaRe-RL with random-shift augmentation (2 pre-encoded shifted crops)"),
 )}
 
+#: SHaRe-RL (the Table-1 row) with one setting changed, for its missed cycle-time target (issue #6:
+#: the policy inserts but slower than the scripted expert); run by ``benchmarks/cycle_time.py``.
+#: gamma 0.97 (HIL-SERL's) weighs a step saved ~3x more than 0.99 does: Q = gamma^T for a success
+#: after T steps, and d(ln Q)/dT = ln(gamma).
+CYCLE_TIME_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
+    RowConfig("SHaRe-RL_gamma-0.97", "SHaRe-RL", algo_kwargs={**Q_FILTER, "gamma": 0.97},
+              description="SHaRe-RL with discount 0.97 instead of 0.99"),
+)}
+
 #: The paper's Table 1 (real robot, 3 h budget): row -> (success %, cycle time s).
 PAPER_TABLE1: dict[str, tuple[float, float]] = {
     "SAC_dense": (5, 8.7), "HIL-SERL": (65, 7.4), "SHaRe-BC": (80, 7.4), "SHaRe-RL": (100, 3.5),
@@ -143,11 +152,11 @@ PAPER_TABLE1: dict[str, tuple[float, float]] = {
 
 
 def get_row(name: str) -> RowConfig:
-    """A Table-1 row or one of the :data:`VARIANTS`."""
-    try:
-        return ROWS[name] if name in ROWS else VARIANTS[name]
-    except KeyError:
-        raise ValueError(f"unknown Table-1 row {name!r}; valid: {list(ROWS) + list(VARIANTS)}") from None
+    """A Table-1 row, one of the :data:`VARIANTS` or of the :data:`CYCLE_TIME_VARIANTS`."""
+    for table in (ROWS, VARIANTS, CYCLE_TIME_VARIANTS):
+        if name in table:
+            return table[name]
+    raise ValueError(f"unknown Table-1 row {name!r}; valid: {list(ROWS) + list(VARIANTS) + list(CYCLE_TIME_VARIANTS)}")
 
 
 def get_profile(name: str) -> Profile:

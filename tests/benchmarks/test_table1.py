@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from benchmarks import table1, train
-from benchmarks.configs import PAPER_TABLE1, PROFILES, ROWS, VARIANTS, Profile, get_row
+from benchmarks.configs import CYCLE_TIME_VARIANTS, PAPER_TABLE1, PROFILES, ROWS, VARIANTS, Profile, get_row
 
 # The paper's Table 1 columns (Structure, Demos, Interventions) for the learned rows.
 PAPER_COLUMNS = {
@@ -66,7 +66,7 @@ def _settings(cfg) -> dict:
     return {**flat, **{f"algo_kwargs.{k}": v for k, v in cfg.algo_kwargs.items()}}
 
 
-def test_variants_stay_out_of_the_table_and_change_one_setting_of_plain_bc_share_rl():
+def test_variants_stay_out_of_the_table_and_change_one_setting_of_their_base():
     assert not set(VARIANTS) & set(ROWS)
     base = _settings(get_row("SHaRe-RL_plain-bc"))
     assert base["algo_kwargs.bc_q_filter"] is False
@@ -77,6 +77,11 @@ def test_variants_stay_out_of_the_table_and_change_one_setting_of_plain_bc_share
         changed = {k for k in base.keys() | cfg.keys() if base.get(k) != cfg.get(k)}
         assert len(changed) == 1, (name, changed)
     assert get_row("SHaRe-RL").algo_kwargs == {"bc_q_filter": True}
+    share_rl = _settings(get_row("SHaRe-RL"))
+    assert not set(CYCLE_TIME_VARIANTS) & (set(ROWS) | set(VARIANTS))
+    for name in CYCLE_TIME_VARIANTS:
+        cfg = _settings(get_row(name))
+        assert len({k for k in share_rl.keys() | cfg.keys() if share_rl.get(k) != cfg.get(k)}) == 1, name
     with pytest.raises(ValueError, match="wall_budget_s"):
         Profile("bad", total_steps=10, eval_every=10, wall_budget_s=0)
 

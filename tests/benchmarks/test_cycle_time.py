@@ -1,0 +1,23 @@
+"""The cycle-time experiment: its arms reach the algorithm, and run/collect works on a tiny budget."""
+
+from __future__ import annotations
+
+import json
+
+from benchmarks import cycle_time, train
+from share_rl_algos import RLPD
+
+
+def test_tiny_cycle_time_end_to_end(tmp_path):
+    runs, out = tmp_path / "runs", tmp_path / "results"
+    cycle_time.main(["--profile", "tiny", "--seeds", "0", "--jobs", "1", "--run-root", str(runs),
+                     "--results-dir", str(out)])
+    records = json.loads((out / "cycle_time.json").read_text())["records"]
+    assert sorted(r["variant"] for r in records) == sorted(cycle_time.ARMS)
+    human = json.loads((train.run_dir("Human", 0, "tiny", runs) / "result.json").read_text())
+    for r in records:
+        assert r["expert_cycle_time_s"] == human["cycle_time_s"] and r["curve"]
+        model = RLPD.load(train.run_dir(r["variant"], 0, "tiny", runs) / "model.zip", device="cpu")
+        assert model.gamma == r["gamma"]  # the arm's setting reached the algorithm
+    assert {r["variant"]: r["gamma"] for r in records} == {"SHaRe-RL": 0.99, "SHaRe-RL_gamma-0.97": 0.97}
+    assert (out / "cycle_time_tiny.png").stat().st_size > 10_000

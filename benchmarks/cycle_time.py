@@ -2,19 +2,21 @@
 
 Issue #6's target is a SHaRe-RL cycle time below the scripted expert's (the Human row; paper 3.5 s
 vs 4.5 s). The Table-1 policy inserts (98 %) but takes more AMP2 steps than the expert from the same
-start poses (``policy_gain.json``). Each arm here is the Table-1 ``SHaRe-RL`` row with one setting
-changed (:data:`benchmarks.configs.CYCLE_TIME_VARIANTS`), trained on the ``paper`` profile (20k env
-steps, two runs sharing the two cores) and scored by the same final evaluation as the table. The
-``SHaRe-RL`` arm is the table's own run (``runs/table1/paper/SHaRe-RL``), not trained again.
+start poses (``policy_gain.json``), and its evaluations slowed from 9.4 s at 12k env steps while
+its auto-tuned temperature kept rising (see :data:`benchmarks.configs.CYCLE_TIME_VARIANTS`). Each
+arm here is the Table-1 ``SHaRe-RL`` row with one setting changed, trained on the ``paper`` profile
+(20k env steps, two runs sharing the two cores) and scored by the same final evaluation as the
+table. The ``SHaRe-RL`` arm is the table's own run (``runs/table1/paper/SHaRe-RL``), not trained again.
 
     python -m benchmarks.cycle_time [--seeds 0 1] [--jobs 2]   # runs the missing arms, then collects
     python -m benchmarks.cycle_time --collect                  # collect finished runs only
 
-Writes ``benchmarks/results/cycle_time.json`` (records: ``variant``, ``gamma``, ``seed``, ``profile``,
-``success_rate``, ``cycle_time_s``, ``cycle_time_success_s``, ``expert_cycle_time_s`` and
-``expert_cycle_time_success_s`` (the Human row: same seed, same start poses), ``env_steps``,
-``wall_time_s``, ``steps_to_95``, ``curve``) and ``cycle_time_<profile>.png`` (cycle time of the
-periodic evaluations against env steps, the expert's as a line).
+Writes ``benchmarks/results/cycle_time.json`` (records: ``variant``, ``changes`` (the settings it
+changes from SHaRe-RL), ``seed``, ``profile``, ``success_rate``, ``cycle_time_s``,
+``cycle_time_success_s``, ``expert_cycle_time_s`` and ``expert_cycle_time_success_s`` (the Human
+row: same seed, same start poses), ``env_steps``, ``wall_time_s``, ``steps_to_95``, ``curve``) and
+``cycle_time_<profile>.png`` (cycle time of the periodic evaluations against env steps, the
+expert's as a line).
 """
 
 from __future__ import annotations
@@ -32,7 +34,6 @@ from benchmarks._results import merge_results  # noqa: E402
 from benchmarks.configs import CYCLE_TIME_VARIANTS, get_row  # noqa: E402
 from benchmarks.table1 import arms_parser, load_results, run_all, sem  # noqa: E402
 from benchmarks.table1_figures import save_figure  # noqa: E402
-from share_rl_algos.rlpd.presets import DEFAULT_PRESET, preset  # noqa: E402
 
 PROFILE = "paper"
 ARMS = ["SHaRe-RL", *CYCLE_TIME_VARIANTS]
@@ -43,12 +44,16 @@ FIELDS = ("seed", "profile", "env_id", "success_rate", "cycle_time_s", "cycle_ti
 
 def record(result: dict, expert: dict[int, dict]) -> dict:
     """One arm's run as a ``cycle_time.json`` record; ``expert``: seed -> the Human row's result."""
-    cfg = get_row(result["row"])
-    gamma = cfg.algo_kwargs.get("gamma", preset(cfg.algo_kwargs.get("preset_name", DEFAULT_PRESET))["gamma"])
+    base, cfg = get_row("SHaRe-RL").algo_kwargs, get_row(result["row"]).algo_kwargs
+    changes = {k: v for k, v in cfg.items() if base.get(k) != v}
     human = expert.get(result["seed"], {})
-    return {"variant": result["row"], "gamma": gamma, **{k: result.get(k) for k in FIELDS},
+    return {"variant": result["row"], "changes": changes, **{k: result.get(k) for k in FIELDS},
             "expert_cycle_time_s": human.get("cycle_time_s"),
             "expert_cycle_time_success_s": human.get("cycle_time_success_s")}
+
+
+def _changes(record: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in record["changes"].items()) or "- (the Table-1 row)"
 
 
 def _mean(values: list) -> str:
@@ -57,7 +62,7 @@ def _mean(values: list) -> str:
 
 
 def summary(records: list[dict]) -> str:
-    lines = ["| Variant | gamma | Success [%] | Time [s] | Expert time [s] | Time of successes [s] | "
+    lines = ["| Variant | Changes | Success [%] | Time [s] | Expert time [s] | Time of successes [s] | "
              "Expert's [s] | Steps to 95 % | Wall time / run [min] | Seeds |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for arm in ARMS:
@@ -67,7 +72,7 @@ def summary(records: list[dict]) -> str:
         succ = [100 * r["success_rate"] for r in rs]
         cyc = [r["cycle_time_s"] for r in rs]
         lines.append(
-            f"| {arm} | {rs[0]['gamma']} | {np.mean(succ):.0f} ± {sem(succ):.0f} | {np.mean(cyc):.2f} ± {sem(cyc):.2f} | "
+            f"| {arm} | {_changes(rs[0])} | {np.mean(succ):.0f} ± {sem(succ):.0f} | {np.mean(cyc):.2f} ± {sem(cyc):.2f} | "
             f"{_mean([r['expert_cycle_time_s'] for r in rs])} | {_mean([r['cycle_time_success_s'] for r in rs])} | "
             f"{_mean([r['expert_cycle_time_success_s'] for r in rs])} | {[r['steps_to_95'] for r in rs]} | "
             f"{np.mean([r['wall_time_s'] for r in rs]) / 60:.1f} | {','.join(str(r['seed']) for r in rs)} |")
@@ -82,7 +87,7 @@ def figure(records: list[dict], out: Path, profile: str) -> Path:
         for r, marker in zip(rs, "os^v"):
             steps = [h["env_steps"] for h in r["curve"]]
             ok = [np.nan if h["cycle_time_success_s"] is None else h["cycle_time_success_s"] for h in r["curve"]]
-            label = f"{arm} (gamma {r['gamma']}) s{r['seed']}"
+            label = f"{arm} s{r['seed']}"
             ax_time.plot(steps, ok, marker=marker, ms=4, color=color, alpha=0.8, label=label)
             ax_success.plot(steps, [100 * h["success_rate"] for h in r["curve"]], marker=marker, ms=4, color=color,
                             alpha=0.8, label=label)

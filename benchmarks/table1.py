@@ -138,6 +138,8 @@ def checkouts_line(records: list[dict]) -> str:
             names = rows_by_rev.setdefault(short, [])
             if r["row"] not in names:
                 names.append(r["row"])
+    if list(rows_by_rev) == ["not recorded"]:
+        return "Trained from commits: not recorded (these runs predate the records' `train_git_revs`)."
     order = {row: i for i, row in enumerate(ROWS)}
     parts = [f"`{rev}` {', '.join(sorted(names, key=lambda n: order.get(n, len(order))))}"
              for rev, names in sorted(rows_by_rev.items(), key=lambda kv: kv[0] == "not recorded")]

@@ -136,11 +136,14 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
 
 #: SHaRe-RL (the Table-1 row) with one setting changed, for its missed cycle-time target (issue #6:
 #: the policy inserts but slower than the scripted expert); run by ``benchmarks/cycle_time.py``.
-#: gamma 0.97 (HIL-SERL's) weighs a step saved ~3x more than 0.99 does: Q = gamma^T for a success
-#: after T steps, and d(ln Q)/dT = ln(gamma).
+#: In the paper-profile runs the auto-tuned temperature climbs from 0.01 to ~0.8 (SHaRe-RL) and ~1.2
+#: (no-interventions): the BC term holds the policy's entropy far below the -|A|/2 target, so log(alpha)
+#: only grows. Then alpha * log(pi) and the BC term, both O(1), outweigh Q <= 1 of the sparse reward:
+#: SHaRe-RL's training episodes lengthen from 63-64 to 70-73 steps once alpha passes ~0.5, and the
+#: no-interventions policy collapses to 0 % at the same point. The fixed arm keeps the initial 0.01.
 CYCLE_TIME_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
-    RowConfig("SHaRe-RL_gamma-0.97", "SHaRe-RL", algo_kwargs={**Q_FILTER, "gamma": 0.97},
-              description="SHaRe-RL with discount 0.97 instead of 0.99"),
+    RowConfig("SHaRe-RL_fixed-temperature", "SHaRe-RL", algo_kwargs={**Q_FILTER, "ent_coef": 0.01},
+              description="SHaRe-RL with the temperature fixed at 0.01 instead of auto-tuned from 0.01"),
 )}
 
 #: The paper's Table 1 (real robot, 3 h budget): row -> (success %, cycle time s).

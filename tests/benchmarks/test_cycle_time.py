@@ -18,6 +18,11 @@ def test_tiny_cycle_time_end_to_end(tmp_path):
     for r in records:
         assert r["expert_cycle_time_s"] == human["cycle_time_s"] and r["curve"]
         model = RLPD.load(train.run_dir(r["variant"], 0, "tiny", runs) / "model.zip", device="cpu")
-        assert model.gamma == r["gamma"]  # the arm's setting reached the algorithm
-    assert {r["variant"]: r["gamma"] for r in records} == {"SHaRe-RL": 0.99, "SHaRe-RL_gamma-0.97": 0.97}
+        for key, value in r["changes"].items():
+            assert getattr(model, key) == value  # the arm's setting reached the algorithm
+    changes = {r["variant"]: r["changes"] for r in records}
+    assert changes == {"SHaRe-RL": {}, "SHaRe-RL_fixed-temperature": {"ent_coef": 0.01}}
+    fixed = RLPD.load(train.run_dir("SHaRe-RL_fixed-temperature", 0, "tiny", runs) / "model.zip", device="cpu")
+    assert fixed.ent_coef_optimizer is None  # not tuned
+    assert RLPD.load(train.run_dir("SHaRe-RL", 0, "tiny", runs) / "model.zip").ent_coef_optimizer is not None
     assert (out / "cycle_time_tiny.png").stat().st_size > 10_000

@@ -162,3 +162,4 @@ def test_checkouts_line_names_each_commit_s_rows_and_the_unrecorded_ones():
                {"row": "Human", "train_git_revs": ["a" * 40]}, {"row": "SHaRe-RL_PPO"}]
     assert table1.checkouts_line(records) == (
         "Trained from commits: `aaaaaaa` SHaRe-RL, Human; `bbbbbbb+dirty` SHaRe-RL; `not recorded` SHaRe-RL_PPO.")
+    assert "not recorded (these runs predate" in table1.checkouts_line(records[2:])

@@ -52,6 +52,10 @@ def record(result: dict, expert: dict[int, dict]) -> dict:
             "expert_cycle_time_success_s": human.get("cycle_time_success_s")}
 
 
+def _arm_records(records: list[dict], arm: str) -> list[dict]:
+    return sorted((r for r in records if r["variant"] == arm), key=lambda r: r["seed"])
+
+
 def _changes(record: dict) -> str:
     return ", ".join(f"{k} {v}" for k, v in record["changes"].items()) or "- (the Table-1 row)"
 
@@ -66,7 +70,7 @@ def summary(records: list[dict]) -> str:
              "Expert's [s] | Steps to 95 % | Wall time / run [min] | Seeds |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for arm in ARMS:
-        rs = sorted((r for r in records if r["variant"] == arm), key=lambda r: r["seed"])
+        rs = _arm_records(records, arm)
         if not rs:
             continue
         succ = [100 * r["success_rate"] for r in rs]
@@ -82,7 +86,7 @@ def summary(records: list[dict]) -> str:
 def figure(records: list[dict], out: Path, profile: str) -> Path:
     fig, (ax_time, ax_success) = plt.subplots(1, 2, figsize=(13, 4.5))
     for arm in ARMS:
-        rs = sorted((r for r in records if r["variant"] == arm), key=lambda r: r["seed"])
+        rs = _arm_records(records, arm)
         color = f"C{ARMS.index(arm)}"
         for r, marker in zip(rs, "os^v"):
             steps = [h["env_steps"] for h in r["curve"]]

@@ -131,18 +131,18 @@ VERSION_NOTES = {"v0": "v0's success check also accepted a plug pushed down besi
 
 def checkouts_line(records: list[dict]) -> str:
     """Which commits trained which rows (records before ``train_git_revs`` existed: "not recorded")."""
-    rows_by_rev: dict[str, list[str]] = {}
+    rows_by_rev: dict[str, set[str]] = {}
     for r in records:
         for rev in r.get("train_git_revs") or ["not recorded"]:
             short = rev if rev == "not recorded" else rev[:7] + ("+dirty" if rev.endswith("+dirty") else "")
-            names = rows_by_rev.setdefault(short, [])
-            if r["row"] not in names:
-                names.append(r["row"])
-    if list(rows_by_rev) == ["not recorded"]:
+            rows_by_rev.setdefault(short, set()).add(r["row"])
+    unrecorded = rows_by_rev.pop("not recorded", None)
+    if not rows_by_rev:
         return "Trained from commits: not recorded (these runs predate the records' `train_git_revs`)."
     order = {row: i for i, row in enumerate(ROWS)}
-    parts = [f"`{rev}` {', '.join(sorted(names, key=lambda n: order.get(n, len(order))))}"
-             for rev, names in sorted(rows_by_rev.items(), key=lambda kv: kv[0] == "not recorded")]
+    named = lambda rows: ", ".join(sorted(rows, key=lambda n: order.get(n, len(order))))  # noqa: E731
+    parts = [f"`{rev}` {named(rows)}" for rev, rows in rows_by_rev.items()]
+    parts += [f"`not recorded` {named(unrecorded)}"] if unrecorded else []
     return "Trained from commits: " + "; ".join(parts) + "."
 
 

@@ -237,8 +237,9 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     _configure_logger(model, folder)
     # every checkout this run trained from (a resumed run may span commits): result provenance
     git_revs: list = state.get("git_revs", [])
-    if not git_revs or git_revs[-1] != git_rev():
-        git_revs.append(git_rev())
+    rev = git_rev()  # two git subprocesses: once per (re)start
+    if not git_revs or git_revs[-1] != rev:
+        git_revs.append(rev)
     history: list = state.get("history", [])
     occupancy: list = [tuple(p) for p in state.get("occupancy", [])]
     metrics = TaskMetricsCallback()

@@ -156,10 +156,11 @@ PAPER_TABLE1: dict[str, tuple[float, float]] = {
 
 def get_row(name: str) -> RowConfig:
     """A Table-1 row, one of the :data:`VARIANTS` or of the :data:`CYCLE_TIME_VARIANTS`."""
-    for table in (ROWS, VARIANTS, CYCLE_TIME_VARIANTS):
+    tables = (ROWS, VARIANTS, CYCLE_TIME_VARIANTS)
+    for table in tables:
         if name in table:
             return table[name]
-    raise ValueError(f"unknown Table-1 row {name!r}; valid: {list(ROWS) + list(VARIANTS) + list(CYCLE_TIME_VARIANTS)}")
+    raise ValueError(f"unknown Table-1 row {name!r}; valid: {[n for table in tables for n in table]}")
 
 
 def get_profile(name: str) -> Profile:

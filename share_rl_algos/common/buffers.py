@@ -13,7 +13,10 @@ says: ``"online"`` (SERL), ``"online+demo"`` (HIL-SERL, LeRobot, the SHaRe-RL co
 
 Memory: a transition stores obs and next obs; a 128 x 128 x 3 uint8 image costs 98 KB per
 transition, so image buffers need an explicit, small ``buffer_size`` (SB3's 1e6 default would be
-98 GB) - :data:`bytes_per_transition` tells the cost for a space.
+98 GB) - :data:`bytes_per_transition` tells the cost for a space. Pickling (SB3's
+``save_replay_buffer``, checkpoints) writes only the filled rows of each inner buffer, so a
+checkpoint costs what was collected, not what was reserved (a 20k-row demo buffer holding 20
+demos pickled at 350 MB before).
 """
 
 from __future__ import annotations
@@ -28,6 +31,39 @@ from stable_baselines3.common.type_aliases import DictReplayBufferSamples, Repla
 from stable_baselines3.common.vec_env import VecNormalize
 
 ROUTINGS = ("online", "online+demo", "demo")
+_ROW_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+_PACKED = "_packed_rows"
+
+
+def _map_arrays(value, fn):
+    return {k: fn(v) for k, v in value.items()} if isinstance(value, dict) else fn(value)
+
+
+def pack_buffer(buffer: ReplayBuffer) -> dict:
+    """The pickle state of an SB3 buffer with its storage cut to the filled rows."""
+    state = buffer.__dict__.copy()
+    rows = buffer.buffer_size if buffer.full else buffer.pos
+    for name in _ROW_ARRAYS:
+        if isinstance(state.get(name), (np.ndarray, dict)):
+            state[name] = _map_arrays(state[name], lambda a: a[:rows])
+    return {_PACKED: rows, "cls": type(buffer), "state": state}
+
+
+def unpack_buffer(packed: dict) -> ReplayBuffer:
+    """Inverse of :func:`pack_buffer`: storage grown back to ``buffer_size`` rows (zeros past the filled ones)."""
+    buffer = packed["cls"].__new__(packed["cls"])
+    state = packed["state"]
+
+    def grow(a: np.ndarray) -> np.ndarray:
+        full = np.zeros((state["buffer_size"], *a.shape[1:]), dtype=a.dtype)
+        full[: len(a)] = a
+        return full
+
+    for name in _ROW_ARRAYS:
+        if isinstance(state.get(name), (np.ndarray, dict)):
+            state[name] = _map_arrays(state[name], grow)
+    buffer.__dict__.update(state)
+    return buffer
 
 
 def bytes_per_transition(observation_space: spaces.Space, action_space: spaces.Box) -> int:
@@ -86,6 +122,19 @@ class DemoOnlineReplayBuffer(ReplayBuffer):
         self.online = inner(buffer_size, observation_space, action_space, **kwargs)
         self.demo = inner(demo_buffer_size, observation_space, action_space, **kwargs)
         self.routed = {"online": 0, "demo": 0, "interventions": 0}
+
+    # ------------------------------------------------------------------ pickling
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["online"], state["demo"] = pack_buffer(self.online), pack_buffer(self.demo)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        for name in ("online", "demo"):
+            if isinstance(state[name], dict) and _PACKED in state[name]:  # older pickles hold the buffers whole
+                state[name] = unpack_buffer(state[name])
+        self.__dict__.update(state)
 
     # ------------------------------------------------------------------ sizes
 

@@ -106,3 +106,57 @@ def test_bytes_per_transition_and_bad_parameters() -> None:
         DemoOnlineReplayBuffer(10, OBS, ACT, intervention_routing="both")
     with pytest.raises(TypeError, match="PPO"):
         with_interventions(__import__("stable_baselines3").PPO)
+
+
+def _assert_same_storage(a, b) -> None:
+    for part in ("online", "demo"):
+        x, y = getattr(a, part), getattr(b, part)
+        assert (x.pos, x.full, x.buffer_size) == (y.pos, y.full, y.buffer_size)
+        for name in ("actions", "rewards", "dones", "timeouts"):
+            np.testing.assert_array_equal(getattr(x, name), getattr(y, name))
+        for name in ("observations", "next_observations"):
+            for key in getattr(x, name):
+                np.testing.assert_array_equal(getattr(x, name)[key], getattr(y, name)[key])
+
+
+def test_pickle_writes_only_filled_rows_and_round_trips() -> None:
+    import pickle
+
+    big = spaces.Dict({"state": spaces.Box(-np.inf, np.inf, (256,), np.float32)})
+    buffer = DemoOnlineReplayBuffer(5000, big, ACT, device="cpu", demo_buffer_size=5000)
+    def add_row(b, t: int) -> None:
+        obs = {"state": np.full((1, 256), t, np.float32)}
+        b.add(obs, obs, np.full((1, 2), 0.1, np.float32), np.ones(1, np.float32), np.zeros(1, np.float32),
+              [{"intervention": t % 3 == 0}])
+
+    for t in range(30):
+        add_row(buffer, t)
+    blob = pickle.dumps(buffer)
+    reserved = 2 * 2 * 5000 * 256 * 4  # two buffers, obs + next obs, float32
+    assert len(blob) < reserved / 50, "the pickle should hold the 30 filled rows, not the 5000 reserved"
+    loaded = pickle.loads(blob)
+    _assert_same_storage(buffer, loaded)
+    # The restored buffer keeps working: the next add lands where the original's would.
+    for b in (buffer, loaded):
+        add_row(b, 99)
+    _assert_same_storage(buffer, loaded)
+
+
+def test_pickle_of_a_wrapped_around_buffer_keeps_every_row() -> None:
+    import pickle
+
+    buffer = DemoOnlineReplayBuffer(8, OBS, ACT, device="cpu", demo_buffer_size=4)
+    for t in range(13):
+        add(buffer, float(t), intervention=t % 2 == 0)
+    assert buffer.online.full and buffer.demo.full
+    _assert_same_storage(buffer, pickle.loads(pickle.dumps(buffer)))
+
+
+def test_an_old_whole_buffer_pickle_still_loads() -> None:
+    import pickle
+
+    buffer = DemoOnlineReplayBuffer(20, OBS, ACT, device="cpu")
+    add(buffer, 1.0, intervention=True)
+    old = DemoOnlineReplayBuffer.__new__(DemoOnlineReplayBuffer)
+    old.__setstate__(dict(buffer.__dict__))  # the state as pickles written before packing held it
+    _assert_same_storage(buffer, old)

@@ -3,16 +3,16 @@
 Issue #6's target is a SHaRe-RL cycle time below the scripted expert's (the Human row; paper 3.5 s
 vs 4.5 s). The Table-1 policy inserts (98 %) but takes more AMP2 steps than the expert from the same
 start poses (``policy_gain.json``), and its evaluations slowed from 9.4 s at 12k env steps while
-its auto-tuned temperature kept rising (see :data:`benchmarks.configs.CYCLE_TIME_VARIANTS`). Each
-arm here is the Table-1 ``SHaRe-RL`` row with one setting changed, trained on the ``paper`` profile
-(20k env steps, two runs sharing the two cores) and scored by the same final evaluation as the
-table. The ``SHaRe-RL`` arm is the table's own run (``runs/table1/paper/SHaRe-RL``), not trained again.
+its auto-tuned temperature kept rising (see :data:`benchmarks.configs.CYCLE_TIME_VARIANTS`). The
+arms train on the ``paper`` profile (20k env steps, two runs sharing the two cores) and are scored
+by the same final evaluation as the table. Each arm is its ``base`` row with one setting changed
+(the Table-1 ``SHaRe-RL``, or another arm). The ``SHaRe-RL`` arm is the table's own run (``runs/table1/paper/SHaRe-RL``), not trained again.
 
     python -m benchmarks.cycle_time [--seeds 0 1] [--jobs 2]   # runs the missing arms, then collects
     python -m benchmarks.cycle_time --collect                  # collect finished runs only
 
-Writes ``benchmarks/results/cycle_time.json`` (records: ``variant``, ``changes`` (the settings it
-changes from SHaRe-RL), ``seed``, ``profile``, ``success_rate``, ``cycle_time_s``,
+Writes ``benchmarks/results/cycle_time.json`` (records: ``variant``, ``base``, ``changes`` (the
+settings it changes from ``base``), ``seed``, ``profile``, ``success_rate``, ``cycle_time_s``,
 ``cycle_time_success_s``, ``expert_cycle_time_s`` and ``expert_cycle_time_success_s`` (the Human
 row: same seed, same start poses), ``env_steps``, ``wall_time_s``, ``steps_to_95``, ``curve``) and
 ``cycle_time_<profile>.png`` (cycle time of the periodic evaluations against env steps, the
@@ -31,7 +31,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from benchmarks._results import merge_results  # noqa: E402
-from benchmarks.configs import CYCLE_TIME_VARIANTS, get_row  # noqa: E402
+from benchmarks.configs import CYCLE_TIME_VARIANTS, changes_from_base, get_row  # noqa: E402
 from benchmarks.table1 import arms_parser, load_results, run_all, sem  # noqa: E402
 from benchmarks.table1_figures import save_figure  # noqa: E402
 
@@ -44,10 +44,10 @@ FIELDS = ("seed", "profile", "env_id", "success_rate", "cycle_time_s", "cycle_ti
 
 def record(result: dict, expert: dict[int, dict]) -> dict:
     """One arm's run as a ``cycle_time.json`` record; ``expert``: seed -> the Human row's result."""
-    base, cfg = get_row("SHaRe-RL").algo_kwargs, get_row(result["row"]).algo_kwargs
-    changes = {k: v for k, v in cfg.items() if base.get(k) != v}
+    cfg = get_row(result["row"])
     human = expert.get(result["seed"], {})
-    return {"variant": result["row"], "changes": changes, **{k: result.get(k) for k in FIELDS},
+    return {"variant": result["row"], "base": cfg.base, "changes": changes_from_base(cfg),
+            **{k: result.get(k) for k in FIELDS},
             "expert_cycle_time_s": human.get("cycle_time_s"),
             "expert_cycle_time_success_s": human.get("cycle_time_success_s")}
 
@@ -57,7 +57,9 @@ def _arm_records(records: list[dict], arm: str) -> list[dict]:
 
 
 def _changes(record: dict) -> str:
-    return ", ".join(f"{k} {v}" for k, v in record["changes"].items()) or "- (the Table-1 row)"
+    if not record.get("base"):
+        return "- (the Table-1 row)"
+    return f"{record['base']} with " + ", ".join(f"{k} {v}" for k, v in record["changes"].items())
 
 
 def _mean(values: list) -> str:

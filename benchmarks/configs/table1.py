@@ -7,7 +7,7 @@ builder in :data:`share_rl_algos.baselines.BASELINES`; rows without one are eval
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,8 @@ class RowConfig:
         (0 = off, the Table-1 rows; see :class:`share_rl_algos.vision.EncodedImageWrapper`).
     :param algo_kwargs: extra keyword arguments of the algorithm.
     :param description: one line for the Markdown table.
+    :param base: for a variant outside Table 1, the row it changes (by one setting, which the
+        experiments report as its ``changes``); ``None`` for the Table-1 rows.
     """
 
     row: str
@@ -82,6 +84,7 @@ class RowConfig:
     image_shifts: int = 0
     algo_kwargs: dict = field(default_factory=dict)
     description: str = ""
+    base: str | None = None
 
     @property
     def structured(self) -> bool:
@@ -97,6 +100,8 @@ class RowConfig:
 #: against 55 +- 25 % for the plain BC term (benchmarks/results/share_rl_variants.json).
 Q_FILTER = {"bc_q_filter": True}
 PLAIN_BC = {"bc_q_filter": False}
+#: The SHaRe-RL rows auto-tune the temperature from 0.01 (``make_baseline``); this keeps it there.
+FIXED_TEMPERATURE = {"ent_coef": 0.01}
 
 _ROWS = (
     RowConfig("SAC_dense", "SAC_dense", demos=0, interventions=False,
@@ -125,25 +130,44 @@ ROWS: dict[str, RowConfig] = {r.row: r for r in _ROWS}
 #: random-shift augmentation help); run by ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
 VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_plain-bc", "SHaRe-RL", algo_kwargs=dict(PLAIN_BC),
-              description="SHaRe-RL with a plain (unfiltered) BC term"),
+              description="SHaRe-RL with a plain (unfiltered) BC term", base="SHaRe-RL"),
     RowConfig("SHaRe-RL_rlpd-preset", "SHaRe-RL", algo_kwargs={**PLAIN_BC, "preset_name": "rlpd"},
-              description="plain-BC SHaRe-RL with the RLPD paper's preset (E 10, m 2, UTD 20)"),
+              description="plain-BC SHaRe-RL with the RLPD paper's preset (E 10, m 2, UTD 20)",
+              base="SHaRe-RL_plain-bc"),
     RowConfig("SHaRe-RL_hil-serl-preset", "SHaRe-RL", algo_kwargs={**PLAIN_BC, "preset_name": "hil-serl"},
-              description="plain-BC SHaRe-RL with HIL-SERL's preset (E 2, UTD 1, gamma 0.97)"),
+              description="plain-BC SHaRe-RL with HIL-SERL's preset (E 2, UTD 1, gamma 0.97)",
+              base="SHaRe-RL_plain-bc"),
     RowConfig("SHaRe-RL_shift-aug", "SHaRe-RL", image_shifts=2, algo_kwargs=dict(PLAIN_BC),
-              description="plain-BC SHaRe-RL with random-shift augmentation (2 pre-encoded shifted crops)"),
+              description="plain-BC SHaRe-RL with random-shift augmentation (2 pre-encoded shifted crops)",
+              base="SHaRe-RL_plain-bc"),
 )}
 
-#: SHaRe-RL (the Table-1 row) with one setting changed, for its missed cycle-time target (issue #6:
-#: the policy inserts but slower than the scripted expert); run by ``benchmarks/cycle_time.py``.
+#: SHaRe-RL variants for its missed cycle-time target (issue #6: the policy inserts but slower than
+#: the scripted expert), each with one setting changed from its ``base``; run by ``benchmarks/cycle_time.py``.
 #: In the paper-profile runs the auto-tuned temperature climbs from 0.01 to ~0.8 (SHaRe-RL) and ~1.2
 #: (no-interventions): the BC term holds the policy's entropy far below the -|A|/2 target, so log(alpha)
 #: only grows. Then alpha * log(pi) and the BC term, both O(1), outweigh Q <= 1 of the sparse reward:
 #: SHaRe-RL's training episodes lengthen from 63-64 to 70-73 steps once alpha passes ~0.5, and the
 #: no-interventions policy collapses to 0 % at the same point. The fixed arm keeps the initial 0.01.
 CYCLE_TIME_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
-    RowConfig("SHaRe-RL_fixed-temperature", "SHaRe-RL", algo_kwargs={**Q_FILTER, "ent_coef": 0.01},
-              description="SHaRe-RL with the temperature fixed at 0.01 instead of auto-tuned from 0.01"),
+    RowConfig("SHaRe-RL_fixed-temperature", "SHaRe-RL", algo_kwargs={**Q_FILTER, **FIXED_TEMPERATURE},
+              description="SHaRe-RL with the temperature fixed at 0.01 instead of auto-tuned from 0.01",
+              base="SHaRe-RL"),
+    # With alpha fixed, the discount is what prices time: a success t steps away is worth gamma^t, so
+    # gamma 0.97 (HIL-SERL's) makes each step cost ~3 % of Q instead of ~1 %.
+    RowConfig("SHaRe-RL_fixed-temperature_gamma-0.97", "SHaRe-RL",
+              algo_kwargs={**Q_FILTER, **FIXED_TEMPERATURE, "gamma": 0.97},
+              description="fixed-temperature SHaRe-RL with gamma 0.97 instead of 0.99",
+              base="SHaRe-RL_fixed-temperature"),
+)}
+
+#: Does the auto-tuned temperature cause the no-interventions collapse? Table-1 rows with the
+#: temperature fixed at 0.01; run by ``benchmarks/temperature.py`` (with ``SHaRe-RL_fixed-temperature``).
+TEMPERATURE_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
+    RowConfig("SHaRe-RL_no-interventions_fixed-temperature", "SHaRe-RL", interventions=False,
+              algo_kwargs={**Q_FILTER, **FIXED_TEMPERATURE},
+              description="SHaRe-RL without interventions, temperature fixed at 0.01",
+              base="SHaRe-RL_no-interventions"),
 )}
 
 #: The paper's Table 1 (real robot, 3 h budget): row -> (success %, cycle time s).
@@ -155,12 +179,26 @@ PAPER_TABLE1: dict[str, tuple[float, float]] = {
 
 
 def get_row(name: str) -> RowConfig:
-    """A Table-1 row, one of the :data:`VARIANTS` or of the :data:`CYCLE_TIME_VARIANTS`."""
-    tables = (ROWS, VARIANTS, CYCLE_TIME_VARIANTS)
+    """A Table-1 row, or one of the :data:`VARIANTS`, :data:`CYCLE_TIME_VARIANTS` or :data:`TEMPERATURE_VARIANTS`."""
+    tables = (ROWS, VARIANTS, CYCLE_TIME_VARIANTS, TEMPERATURE_VARIANTS)
     for table in tables:
         if name in table:
             return table[name]
     raise ValueError(f"unknown Table-1 row {name!r}; valid: {[n for table in tables for n in table]}")
+
+
+def settings(cfg: RowConfig) -> dict:
+    """Every setting of a row, ``algo_kwargs`` flattened in (the name, description and base left out)."""
+    flat = {k: v for k, v in asdict(cfg).items() if k not in ("row", "description", "algo_kwargs", "base")}
+    return {**flat, **cfg.algo_kwargs}
+
+
+def changes_from_base(cfg: RowConfig) -> dict:
+    """The settings a variant changes from its ``base`` row (``{}`` for a Table-1 row)."""
+    if cfg.base is None:
+        return {}
+    mine, base = settings(cfg), settings(get_row(cfg.base))
+    return {k: mine.get(k) for k in sorted(mine.keys() | base.keys()) if mine.get(k) != base.get(k)}
 
 
 def get_profile(name: str) -> Profile:

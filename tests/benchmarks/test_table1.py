@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from benchmarks import table1, train
-from benchmarks.configs import CYCLE_TIME_VARIANTS, PAPER_TABLE1, PROFILES, ROWS, VARIANTS, Profile, get_row
+from benchmarks.configs import (CYCLE_TIME_VARIANTS, PAPER_TABLE1, PROFILES, ROWS, TEMPERATURE_VARIANTS, VARIANTS,
+                               Profile, changes_from_base, get_row)
 
 # The paper's Table 1 columns (Structure, Demos, Interventions) for the learned rows.
 PAPER_COLUMNS = {
@@ -61,27 +62,19 @@ def test_a_finished_run_resumes_without_retraining_and_refuses_to_overwrite(tmp_
     assert redone["curve"] == first["curve"] and redone["wall_time_s"] == again["wall_time_s"]
 
 
-def _settings(cfg) -> dict:
-    flat = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("row", "description", "algo_kwargs")}
-    return {**flat, **{f"algo_kwargs.{k}": v for k, v in cfg.algo_kwargs.items()}}
-
-
 def test_variants_stay_out_of_the_table_and_change_one_setting_of_their_base():
-    assert not set(VARIANTS) & set(ROWS)
-    base = _settings(get_row("SHaRe-RL_plain-bc"))
-    assert base["algo_kwargs.bc_q_filter"] is False
-    for name in [*VARIANTS, "SHaRe-RL"]:
-        if name == "SHaRe-RL_plain-bc":
-            continue
-        cfg = _settings(get_row(name))
-        changed = {k for k in base.keys() | cfg.keys() if base.get(k) != cfg.get(k)}
-        assert len(changed) == 1, (name, changed)
+    tables = (VARIANTS, CYCLE_TIME_VARIANTS, TEMPERATURE_VARIANTS)
+    names = [n for table in tables for n in table]
+    assert len(set(names)) == len(names) and not set(names) & set(ROWS)
+    assert all(cfg.base is None for cfg in ROWS.values())
+    for name in names:
+        assert len(changes_from_base(get_row(name))) == 1, (name, changes_from_base(get_row(name)))
+    assert changes_from_base(get_row("SHaRe-RL_fixed-temperature_gamma-0.97")) == {"gamma": 0.97}
+    assert changes_from_base(get_row("SHaRe-RL_no-interventions_fixed-temperature")) == {"ent_coef": 0.01}
+    assert changes_from_base(get_row("SHaRe-RL_shift-aug")) == {"image_shifts": 2}
+    assert changes_from_base(get_row("SHaRe-RL")) == {}
     assert get_row("SHaRe-RL").algo_kwargs == {"bc_q_filter": True}
-    share_rl = _settings(get_row("SHaRe-RL"))
-    assert not set(CYCLE_TIME_VARIANTS) & (set(ROWS) | set(VARIANTS))
-    for name in CYCLE_TIME_VARIANTS:
-        cfg = _settings(get_row(name))
-        assert len({k for k in share_rl.keys() | cfg.keys() if share_rl.get(k) != cfg.get(k)}) == 1, name
+    assert get_row("SHaRe-RL_plain-bc").algo_kwargs == {"bc_q_filter": False}
     with pytest.raises(ValueError, match="wall_budget_s"):
         Profile("bad", total_steps=10, eval_every=10, wall_budget_s=0)
 

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
-from collections.abc import Callable
 import platform
 import subprocess
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
 
@@ -56,23 +58,42 @@ def git_rev() -> str:
 
 
 def write_results(name: str, records: list[dict], results_dir: Path | None = None, **extra) -> Path:
-    """Write ``<results_dir>/<name>.json`` (default ``benchmarks/results/``) and return its path."""
+    """Write ``<results_dir>/<name>.json`` (default ``benchmarks/results/``) and return its path.
+
+    The file is replaced atomically: a run killed mid-write leaves the previous results intact."""
     folder = Path(results_dir) if results_dir is not None else RESULTS_DIR
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.json"
     payload = {"machine": machine_info(), "versions": versions(), "git_rev": git_rev(), **extra, "records": records}
-    path.write_text(json.dumps(payload, indent=2) + "\n")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(payload, indent=2) + "\n")
+    os.replace(tmp, path)
     return path
+
+
+@contextmanager
+def _exclusive(folder: Path, name: str) -> Iterator[None]:
+    """Hold ``<folder>/.<name>.json.lock`` (an flock, released when the holder exits or dies)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / f".{name}.json.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield
+
+
+def _stored_records(path: Path) -> list[dict]:
+    return json.loads(path.read_text())["records"] if path.is_file() else []
 
 
 def merge_results(name: str, records: list[dict], replaces: Callable[[dict], bool],
                   results_dir: Path | None = None) -> list[dict]:
     """Add ``records`` to ``<results_dir>/<name>.json``, dropping the stored records ``replaces`` picks
-    (the runs these supersede); returns the merged records (nothing is written when they are empty)."""
+    (the runs these supersede); returns the merged records (nothing is written when they are empty).
+
+    Read, merge and write happen under a lock, so benchmarks merging into one file at the same time
+    (two ``policy_gain`` runs, say) do not drop each other's records."""
     folder = Path(results_dir) if results_dir is not None else RESULTS_DIR
-    path = folder / f"{name}.json"
-    old = json.loads(path.read_text())["records"] if path.is_file() else []
-    merged = [r for r in old if not replaces(r)] + list(records)
-    if merged:
-        write_results(name, merged, folder)
+    with _exclusive(folder, name):
+        merged = [r for r in _stored_records(folder / f"{name}.json") if not replaces(r)] + list(records)
+        if merged:
+            write_results(name, merged, folder)
     return merged

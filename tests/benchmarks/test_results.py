@@ -1,0 +1,50 @@
+"""The shared result-file writer: atomic writes, and merges that do not lose each other's records."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+
+import pytest
+
+from benchmarks import _results
+
+
+def test_concurrent_merges_keep_every_record(tmp_path, monkeypatch):
+    read = _results._stored_records
+
+    def slow_read(path):  # widen the read-modify-write window so that unlocked merges would interleave
+        records = read(path)
+        time.sleep(0.3)
+        return records
+
+    monkeypatch.setattr(_results, "_stored_records", slow_read)
+    monkeypatch.setattr(_results, "git_rev", lambda: "abc")
+    threads = [threading.Thread(target=_results.merge_results, args=("demo", [{"id": i}], lambda r: False, tmp_path))
+               for i in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    records = json.loads((tmp_path / "demo.json").read_text())["records"]
+    assert sorted(r["id"] for r in records) == [0, 1, 2]
+
+
+def test_merge_replaces_what_it_supersedes_and_a_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
+    monkeypatch.setattr(_results, "git_rev", lambda: "abc")
+    _results.merge_results("demo", [{"id": 0, "v": 1}, {"id": 1, "v": 1}], lambda r: False, tmp_path)
+    _results.merge_results("demo", [{"id": 0, "v": 2}], lambda r: r["id"] == 0, tmp_path)
+    path = tmp_path / "demo.json"
+    assert json.loads(path.read_text())["records"] == [{"id": 1, "v": 1}, {"id": 0, "v": 2}]
+    before = path.read_text()
+
+    def disk_full(self, text, *args, **kwargs):  # writes part of the file, then fails
+        with open(self, "w") as f:
+            f.write(text[:10])
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(_results.Path, "write_text", disk_full)
+    with pytest.raises(OSError):
+        _results.write_results("demo", [{"id": 9}], tmp_path)
+    assert path.read_text() == before

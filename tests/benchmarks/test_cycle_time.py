@@ -21,7 +21,10 @@ def test_tiny_cycle_time_end_to_end(tmp_path):
         for key, value in r["changes"].items():
             assert getattr(model, key) == value  # the arm's setting reached the algorithm
     changes = {r["variant"]: r["changes"] for r in records}
-    assert changes == {"SHaRe-RL": {}, "SHaRe-RL_fixed-temperature": {"ent_coef": 0.01}}
+    assert changes == {"SHaRe-RL": {}, "SHaRe-RL_fixed-temperature": {"ent_coef": 0.01},
+                       "SHaRe-RL_fixed-temperature_gamma-0.97": {"gamma": 0.97}}
+    bases = {r["variant"]: r["base"] for r in records}
+    assert bases["SHaRe-RL_fixed-temperature_gamma-0.97"] == "SHaRe-RL_fixed-temperature"
     fixed = RLPD.load(train.run_dir("SHaRe-RL_fixed-temperature", 0, "tiny", runs) / "model.zip", device="cpu")
     assert fixed.ent_coef_optimizer is None  # not tuned
     assert RLPD.load(train.run_dir("SHaRe-RL", 0, "tiny", runs) / "model.zip").ent_coef_optimizer is not None

@@ -21,7 +21,6 @@ expert's as a line).
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import matplotlib
@@ -30,9 +29,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from benchmarks._results import merge_results  # noqa: E402
 from benchmarks.configs import CYCLE_TIME_VARIANTS, changes_from_base, get_row  # noqa: E402
-from benchmarks.table1 import arms_parser, load_results, run_all, sem  # noqa: E402
+from benchmarks.table1 import (arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
+                              sem)
 from benchmarks.table1_figures import save_figure  # noqa: E402
 
 PROFILE = "paper"
@@ -121,15 +120,10 @@ def main(argv: list[str] | None = None) -> None:
     results = load_results(args.profile, args.run_root)
     expert = {r["seed"]: r for r in results if r["row"] == "Human"}
     records = [record(r, expert) for r in results if r["row"] in ARMS]
-    if not records:
-        parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
-    records = merge_results("cycle_time", records, lambda r: r.get("profile") == args.profile, args.results_dir)
-    mine = [r for r in records if r["profile"] == args.profile]
+    mine = [r for r in merge_arm_records("cycle_time", parser, args, records) if r["profile"] == args.profile]
     print(summary(mine))
     print("wrote", args.results_dir / "cycle_time.json", figure(mine, args.results_dir, args.profile))
-    if failed:
-        print(f"cycle_time: {len(failed)} run(s) failed: {failed}", file=sys.stderr)
-        sys.exit(1)
+    exit_if_failed("cycle_time", failed)
 
 
 if __name__ == "__main__":

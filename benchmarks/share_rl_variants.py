@@ -20,7 +20,6 @@ Writes ``benchmarks/results/share_rl_variants.json`` (records: ``variant``, ``pr
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import matplotlib
@@ -29,9 +28,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from benchmarks._results import merge_results  # noqa: E402
 from benchmarks.configs import VARIANTS, get_row  # noqa: E402
-from benchmarks.table1 import arms_parser, load_results, run_all, sem  # noqa: E402
+from benchmarks.table1 import (arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
+                              sem)
 from benchmarks.table1_figures import save_figure  # noqa: E402
 from share_rl_algos.rlpd.presets import DEFAULT_PRESET  # noqa: E402
 
@@ -101,16 +100,12 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     failed = [] if args.collect else run_all(args.arms, args.seeds, args.profile, args.jobs, args.run_root)
     records = [record(r) for r in load_results(args.profile, args.run_root) if r["row"] in ARMS]
-    if not records:
-        parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
-    records = merge_results("share_rl_variants", records, lambda r: r.get("profile") == args.profile, args.results_dir)
+    records = merge_arm_records("share_rl_variants", parser, args, records)
     for profile in sorted({r["profile"] for r in records}):
         print(f"profile {profile}:\n" + summary([r for r in records if r["profile"] == profile]))
     equal_wall = [r for r in records if r["profile"] == PROFILE]
     print("wrote", args.results_dir / "share_rl_variants.json", figure(equal_wall, args.results_dir) if equal_wall else "")
-    if failed:
-        print(f"share_rl_variants: {len(failed)} run(s) failed: {failed}", file=sys.stderr)
-        sys.exit(1)
+    exit_if_failed("share_rl_variants", failed)
 
 
 if __name__ == "__main__":

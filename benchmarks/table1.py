@@ -87,6 +87,22 @@ def arms_parser(doc: str, arms: list[str], profile: str) -> argparse.ArgumentPar
     return parser
 
 
+def merge_arm_records(name: str, parser: argparse.ArgumentParser, args: argparse.Namespace,
+                      records: list[dict]) -> list[dict]:
+    """Merge an :func:`arms_parser` experiment's collected ``records`` into ``<results-dir>/<name>.json``,
+    replacing its stored records of ``args.profile``; returns all stored records after the merge."""
+    if not records:
+        parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
+    return merge_results(name, records, lambda r: r.get("profile") == args.profile, args.results_dir)
+
+
+def exit_if_failed(name: str, failed: list[str]) -> None:
+    """Exit 1, naming the runs, when any of an experiment's runs failed (rerun to resume them)."""
+    if failed:
+        print(f"{name}: {len(failed)} run(s) failed: {failed} (see their train.log; rerun to resume)", file=sys.stderr)
+        sys.exit(1)
+
+
 # ---------------------------------------------------------------------------- collecting
 
 def load_results(profile: str, root: Path = RUN_ROOT) -> list[dict]:
@@ -234,9 +250,7 @@ def main(argv: list[str] | None = None) -> None:
         for path in make_figures(args.profile, results, args.results_dir):
             print("wrote", path)
     print("wrote", args.results_dir / "table1.json", args.results_dir / "table1.md")
-    if failed:
-        print(f"table1: {len(failed)} run(s) failed: {failed} (see their train.log; rerun to resume)", file=sys.stderr)
-        sys.exit(1)
+    exit_if_failed("table1", failed)
 
 
 if __name__ == "__main__":

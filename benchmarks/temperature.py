@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import csv
 import math
-import sys
 from pathlib import Path
 
 import matplotlib
@@ -32,9 +31,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from benchmarks._results import merge_results  # noqa: E402
 from benchmarks.configs import TEMPERATURE_VARIANTS, changes_from_base, get_row  # noqa: E402
-from benchmarks.table1 import arms_parser, load_results, run_all, sem  # noqa: E402
+from benchmarks.table1 import (arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
+                              sem)
 from benchmarks.table1_figures import save_figure  # noqa: E402
 from benchmarks.train import run_dir  # noqa: E402
 
@@ -144,15 +143,10 @@ def main(argv: list[str] | None = None) -> None:
                                               args.run_root)
     wanted = set(ARMS) | set(BASES)
     records = [record(r, args.run_root) for r in load_results(args.profile, args.run_root) if r["row"] in wanted]
-    if not records:
-        parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
-    records = merge_results("temperature", records, lambda r: r.get("profile") == args.profile, args.results_dir)
-    mine = [r for r in records if r["profile"] == args.profile]
+    mine = [r for r in merge_arm_records("temperature", parser, args, records) if r["profile"] == args.profile]
     print(summary(mine))
     print("wrote", args.results_dir / "temperature.json", figure(mine, args.results_dir, args.profile))
-    if failed:
-        print(f"temperature: {len(failed)} run(s) failed: {failed}", file=sys.stderr)
-        sys.exit(1)
+    exit_if_failed("temperature", failed)
 
 
 if __name__ == "__main__":

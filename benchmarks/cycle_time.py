@@ -56,9 +56,9 @@ def _arm_records(records: list[dict], arm: str) -> list[dict]:
 
 
 def _changes(record: dict) -> str:
-    if not record.get("base"):
+    if not record["changes"]:
         return "- (the Table-1 row)"
-    return f"{record['base']} with " + ", ".join(f"{k} {v}" for k, v in record["changes"].items())
+    return f"{record.get('base') or 'SHaRe-RL'} with " + ", ".join(f"{k} {v}" for k, v in record["changes"].items())
 
 
 def _mean(values: list) -> str:

@@ -97,7 +97,8 @@ def summary(records: list[dict]) -> str:
             changes = ", ".join(f"{k} {v}" for k, v in rs[0]["changes"].items())
             what = f"{base} with {changes}" if changes else "- (the Table-1 row)"
             seeds = ", ".join(f"{s:.0f}" for s in succ)
-            peaks = ", ".join(f"{100 * r['peak_success_rate']:.0f}" for r in rs)
+            peaks = ", ".join("-" if r["peak_success_rate"] is None else f"{100 * r['peak_success_rate']:.0f}"
+                              for r in rs)
             alphas = ", ".join(f"{_final_alpha(r):.3g}" for r in rs)
             cycle = np.mean([r["cycle_time_s"] for r in rs])
             wall = np.mean([r["wall_time_s"] for r in rs]) / 60
@@ -138,7 +139,7 @@ def figure(records: list[dict], out: Path, profile: str) -> Path:
 def main(argv: list[str] | None = None) -> None:
     parser = arms_parser(__doc__, ARMS, PROFILE)
     args = parser.parse_args(argv)
-    bases = [get_row(arm).base for arm in args.arms]
+    bases = list(dict.fromkeys(get_row(arm).base for arm in args.arms))  # two arms may share a base
     failed = [] if args.collect else run_all([*args.arms, *bases], args.seeds, args.profile, args.jobs,
                                               args.run_root)
     wanted = set(ARMS) | set(BASES)

@@ -190,6 +190,8 @@ def get_row(name: str) -> RowConfig:
 def settings(cfg: RowConfig) -> dict:
     """Every setting of a row, ``algo_kwargs`` flattened in (the name, description and base left out)."""
     flat = {k: v for k, v in asdict(cfg).items() if k not in ("row", "description", "algo_kwargs", "base")}
+    if flat.keys() & cfg.algo_kwargs.keys():
+        raise ValueError(f"{cfg.row}: algo_kwargs {sorted(flat.keys() & cfg.algo_kwargs.keys())} shadow row settings")
     return {**flat, **cfg.algo_kwargs}
 
 

@@ -41,6 +41,9 @@ def _map_arrays(value, fn):
 
 def pack_buffer(buffer: ReplayBuffer) -> dict:
     """The pickle state of an SB3 buffer with its storage cut to the filled rows."""
+    if getattr(buffer, "optimize_memory_usage", False):
+        # There the next obs of row pos-1 lives in observations[pos], past the cut.
+        raise ValueError("pack_buffer does not support optimize_memory_usage=True buffers")
     state = buffer.__dict__.copy()
     rows = buffer.buffer_size if buffer.full else buffer.pos
     for name in _ROW_ARRAYS:
@@ -132,7 +135,8 @@ class DemoOnlineReplayBuffer(ReplayBuffer):
 
     def __setstate__(self, state: dict) -> None:
         for name in ("online", "demo"):
-            if isinstance(state[name], dict) and _PACKED in state[name]:  # older pickles hold the buffers whole
+            # Pickles written before packing hold the inner buffers whole: those load as they are.
+            if isinstance(state[name], dict) and _PACKED in state[name]:
                 state[name] = unpack_buffer(state[name])
         self.__dict__.update(state)
 

@@ -152,11 +152,43 @@ def test_pickle_of_a_wrapped_around_buffer_keeps_every_row() -> None:
     _assert_same_storage(buffer, pickle.loads(pickle.dumps(buffer)))
 
 
-def test_an_old_whole_buffer_pickle_still_loads() -> None:
+def test_an_old_whole_buffer_pickle_still_loads(monkeypatch) -> None:
     import pickle
 
     buffer = DemoOnlineReplayBuffer(20, OBS, ACT, device="cpu")
     add(buffer, 1.0, intervention=True)
-    old = DemoOnlineReplayBuffer.__new__(DemoOnlineReplayBuffer)
-    old.__setstate__(dict(buffer.__dict__))  # the state as pickles written before packing held it
-    _assert_same_storage(buffer, old)
+    add(buffer, 2.0, intervention=False)
+    with monkeypatch.context() as m:  # write the format of before packing: the inner buffers whole
+        m.setattr(DemoOnlineReplayBuffer, "__getstate__", lambda self: self.__dict__.copy())
+        old_blob = pickle.dumps(buffer)
+    loaded = pickle.loads(old_blob)
+    _assert_same_storage(buffer, loaded)
+    assert loaded.online.observations["state"] is not buffer.online.observations["state"]
+
+
+def test_pickle_round_trips_a_box_observation_buffer() -> None:
+    import pickle
+
+    box = spaces.Box(-np.inf, np.inf, (4,), np.float32)
+    buffer = DemoOnlineReplayBuffer(50, box, ACT, device="cpu", demo_buffer_size=50)
+    for t in range(7):
+        obs = np.full((1, 4), t, np.float32)
+        buffer.add(obs, obs + 1, np.zeros((1, 2), np.float32), np.ones(1, np.float32), np.zeros(1, np.float32),
+                   [{"intervention": t % 2 == 0}])
+    loaded = pickle.loads(pickle.dumps(buffer))
+    for part in ("online", "demo"):
+        x, y = getattr(buffer, part), getattr(loaded, part)
+        assert x.pos == y.pos and y.observations.shape == x.observations.shape
+        np.testing.assert_array_equal(x.observations, y.observations)
+        np.testing.assert_array_equal(x.next_observations, y.next_observations)
+
+
+def test_pack_buffer_refuses_memory_optimized_buffers() -> None:
+    from stable_baselines3.common.buffers import ReplayBuffer
+
+    from share_rl_algos.common.buffers import pack_buffer
+
+    box = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    with pytest.raises(ValueError, match="optimize_memory_usage"):
+        pack_buffer(ReplayBuffer(10, box, ACT, device="cpu", optimize_memory_usage=True,
+                                 handle_timeout_termination=False))

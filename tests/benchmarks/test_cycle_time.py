@@ -25,7 +25,8 @@ def test_tiny_cycle_time_end_to_end(tmp_path):
                        "SHaRe-RL_fixed-temperature_gamma-0.97": {"gamma": 0.97}}
     bases = {r["variant"]: r["base"] for r in records}
     assert bases["SHaRe-RL_fixed-temperature_gamma-0.97"] == "SHaRe-RL_fixed-temperature"
-    fixed = RLPD.load(train.run_dir("SHaRe-RL_fixed-temperature", 0, "tiny", runs) / "model.zip", device="cpu")
-    assert fixed.ent_coef_optimizer is None  # not tuned
+    for arm in ("SHaRe-RL_fixed-temperature", "SHaRe-RL_fixed-temperature_gamma-0.97"):
+        fixed = RLPD.load(train.run_dir(arm, 0, "tiny", runs) / "model.zip", device="cpu")
+        assert fixed.ent_coef_optimizer is None, arm  # not tuned (the gamma arm inherits its base's alpha)
     assert RLPD.load(train.run_dir("SHaRe-RL", 0, "tiny", runs) / "model.zip").ent_coef_optimizer is not None
     assert (out / "cycle_time_tiny.png").stat().st_size > 10_000

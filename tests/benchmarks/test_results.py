@@ -48,3 +48,4 @@ def test_merge_replaces_what_it_supersedes_and_a_failed_write_keeps_the_old_file
     with pytest.raises(OSError):
         _results.write_results("demo", [{"id": 9}], tmp_path)
     assert path.read_text() == before
+    assert not list(tmp_path.glob("*.tmp")), "the failed write's temporary file must not be left behind"

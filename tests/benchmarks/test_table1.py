@@ -10,7 +10,7 @@ import pytest
 
 from benchmarks import table1, train
 from benchmarks.configs import (CYCLE_TIME_VARIANTS, PAPER_TABLE1, PROFILES, ROWS, TEMPERATURE_VARIANTS, VARIANTS,
-                               Profile, changes_from_base, get_row)
+                               Profile, changes_from_base, get_row, settings)
 
 # The paper's Table 1 columns (Structure, Demos, Interventions) for the learned rows.
 PAPER_COLUMNS = {
@@ -73,6 +73,8 @@ def test_variants_stay_out_of_the_table_and_change_one_setting_of_their_base():
     assert changes_from_base(get_row("SHaRe-RL_no-interventions_fixed-temperature")) == {"ent_coef": 0.01}
     assert changes_from_base(get_row("SHaRe-RL_shift-aug")) == {"image_shifts": 2}
     assert changes_from_base(get_row("SHaRe-RL")) == {}
+    with pytest.raises(ValueError, match="shadow"):
+        settings(dataclasses.replace(get_row("SHaRe-RL"), algo_kwargs={"demos": 3}))
     assert get_row("SHaRe-RL").algo_kwargs == {"bc_q_filter": True}
     assert get_row("SHaRe-RL_plain-bc").algo_kwargs == {"bc_q_filter": False}
     with pytest.raises(ValueError, match="wall_budget_s"):

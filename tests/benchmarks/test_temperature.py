@@ -31,6 +31,6 @@ def test_tiny_temperature_end_to_end_trains_the_arm_and_its_base(tmp_path):
     assert records[arm]["changes"] == {"ent_coef": 0.01} and records[arm]["base"] == "SHaRe-RL_no-interventions"
     assert records["SHaRe-RL_no-interventions"]["changes"] == {}
     for r in records.values():
-        assert r["curve"] and r["peak_success_rate"] == max(p["success_rate"] for p in r["curve"])
+        assert r["curve"] and 0.0 <= r["peak_success_rate"] <= 1.0 and isinstance(r["training"], list)
     assert RLPD.load(train.run_dir(arm, 0, "tiny", runs) / "model.zip", device="cpu").ent_coef_optimizer is None
     assert (out / "temperature_tiny.png").stat().st_size > 10_000

@@ -6,7 +6,8 @@ start poses (``policy_gain.json``), and its evaluations slowed from 9.4 s at 12k
 its auto-tuned temperature kept rising (see :data:`benchmarks.configs.CYCLE_TIME_VARIANTS`). The
 arms train on the ``paper`` profile (20k env steps, two runs sharing the two cores) and are scored
 by the same final evaluation as the table. Each arm is its ``base`` row with one setting changed
-(the Table-1 ``SHaRe-RL``, or another arm). The ``SHaRe-RL`` arm is the table's own run (``runs/table1/paper/SHaRe-RL``), not trained again.
+(the Table-1 ``SHaRe-RL``, or another arm). The ``SHaRe-RL`` arm is the table's own run
+(``runs/table1/paper/SHaRe-RL``), not trained again.
 
     python -m benchmarks.cycle_time [--seeds 0 1] [--jobs 2]   # runs the missing arms, then collects
     python -m benchmarks.cycle_time --collect                  # collect finished runs only
@@ -30,7 +31,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from benchmarks.configs import CYCLE_TIME_VARIANTS, changes_from_base, get_row  # noqa: E402
-from benchmarks.table1 import (arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
+from benchmarks.table1 import (arm_records, arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
                               sem)
 from benchmarks.table1_figures import save_figure  # noqa: E402
 
@@ -51,10 +52,6 @@ def record(result: dict, expert: dict[int, dict]) -> dict:
             "expert_cycle_time_success_s": human.get("cycle_time_success_s")}
 
 
-def _arm_records(records: list[dict], arm: str) -> list[dict]:
-    return sorted((r for r in records if r["variant"] == arm), key=lambda r: r["seed"])
-
-
 def _changes(record: dict) -> str:
     if not record["changes"]:
         return "- (the Table-1 row)"
@@ -71,7 +68,7 @@ def summary(records: list[dict]) -> str:
              "Expert's [s] | Steps to 95 % | Wall time / run [min] | Seeds |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for arm in ARMS:
-        rs = _arm_records(records, arm)
+        rs = arm_records(records, arm)
         if not rs:
             continue
         succ = [100 * r["success_rate"] for r in rs]
@@ -87,7 +84,7 @@ def summary(records: list[dict]) -> str:
 def figure(records: list[dict], out: Path, profile: str) -> Path:
     fig, (ax_time, ax_success) = plt.subplots(1, 2, figsize=(13, 4.5))
     for arm in ARMS:
-        rs = _arm_records(records, arm)
+        rs = arm_records(records, arm)
         color = f"C{ARMS.index(arm)}"
         for r, marker in zip(rs, "os^v"):
             steps = [h["env_steps"] for h in r["curve"]]

@@ -96,6 +96,11 @@ def merge_arm_records(name: str, parser: argparse.ArgumentParser, args: argparse
     return merge_results(name, records, lambda r: r.get("profile") == args.profile, args.results_dir)
 
 
+def arm_records(records: list[dict], variant: str) -> list[dict]:
+    """An experiment's records of one ``variant``, by seed."""
+    return sorted((r for r in records if r["variant"] == variant), key=lambda r: r["seed"])
+
+
 def exit_if_failed(name: str, failed: list[str]) -> None:
     """Exit 1, naming the runs, when any of an experiment's runs failed (rerun to resume them)."""
     if failed:

@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from benchmarks.configs import TEMPERATURE_VARIANTS, changes_from_base, get_row  # noqa: E402
-from benchmarks.table1 import (arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
+from benchmarks.table1 import (arm_records, arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
                               sem)
 from benchmarks.table1_figures import save_figure  # noqa: E402
 from benchmarks.train import run_dir  # noqa: E402
@@ -76,10 +76,6 @@ def record(result: dict, run_root: Path) -> dict:
                                        / "progress.csv")}
 
 
-def _runs(records: list[dict], variant: str) -> list[dict]:
-    return sorted((r for r in records if r["variant"] == variant), key=lambda r: r["seed"])
-
-
 def _final_alpha(r: dict) -> float:
     return r["training"][-1]["alpha"] if r["training"] else math.nan
 
@@ -90,7 +86,7 @@ def summary(records: list[dict]) -> str:
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for arm, base in zip(ARMS, BASES):
         for variant in (base, arm):
-            rs = _runs(records, variant)
+            rs = arm_records(records, variant)
             if not rs:
                 continue
             succ = [100 * r["success_rate"] for r in rs]
@@ -111,7 +107,7 @@ def figure(records: list[dict], out: Path, profile: str) -> Path:
     fig, axes = plt.subplots(len(ARMS), 3, figsize=(15, 3.8 * len(ARMS)), squeeze=False)
     for (ax_s, ax_a, ax_q), arm, base in zip(axes, ARMS, BASES):
         for variant, color in ((base, "C3"), (arm, "C0")):
-            for r, ls in zip(_runs(records, variant), ("-", "--", ":")):
+            for r, ls in zip(arm_records(records, variant), ("-", "--", ":")):
                 label = f"{variant} s{r['seed']}"
                 steps = [p["env_steps"] for p in r["curve"]]
                 ax_s.plot(steps, [100 * p["success_rate"] for p in r["curve"]], ls, marker="o", ms=3, color=color,

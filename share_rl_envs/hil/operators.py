@@ -8,6 +8,7 @@ from typing import Protocol
 
 import numpy as np
 
+from share_rl_envs.tasks.insertion_env import WORKSPACE_HALF_XY, WORKSPACE_MAX_Z
 from share_rl_envs.tasks.oracles import guide_for
 
 MODES = ("expert", "corrective")
@@ -58,51 +59,155 @@ class HumanPersona:
 _AXIS_SCALE = np.array([1e-3, 1e-3, 1e-3, np.radians(1.0), np.radians(1.0), np.radians(1.0)])
 
 
+#: Why a corrective operator takes over (see :class:`ScriptedOperator`).
+TRIGGERS = ("drift", "workspace", "jam", "no_progress")
+#: Steps over which the operator judges how fast the plug moves (0.2 s; one step is too short to tell a
+#: contact bounce from a motion).
+_MOTION_STEPS = 2
+
+
+@dataclass(frozen=True)
+class _Seen:
+    """What the watching operator remembers of one step the policy drove.
+
+    :param error: alignment error, m: the plug centre's distance from the slot axis plus the sideways
+        stand-off its orientation error (the learned rotation axes) causes at the plug's ends.
+    :param own_error: the same, but counting only changes the policy made (steps the operator drove
+        are left out), m: what the policy has achieved by itself.
+    :param own_depth: depth below the slot's top face, m, counted the same way.
+    :param contact: the plug presses on something (vertical F/T reading above ``contact_force``).
+    """
+
+    error: float
+    own_error: float
+    own_depth: float
+    contact: bool
+
+
 class ScriptedOperator:
     """A reproducible stand-in for the paper's human, reading the true sim state.
 
     ``mode="expert"`` drives every step (demonstrations, the Human row of Table 1).
-    ``mode="corrective"`` watches the policy and takes over only when it is off track -
-    drifting away from the slot axis, not closing in on it, or stuck in contact - for a
-    correction - until the plug is aligned again (``handback_tolerance``) or
-    ``correction_steps`` have passed - then hands back. Measured, it does not take over less
-    as the policy learns: in SHaRe-RL training it drives about 70 % of the env steps all along
-    (0.62-0.82 per 2k-step window from 2k to 20k steps, the ``intervention_rate`` of the
-    SHaRe-RL curves in ``benchmarks/results/table1.json``).
+
+    ``mode="corrective"`` is a person watching the policy with a hand on the SpaceMouse: it lets
+    the policy work, takes over only when the policy *fails*, corrects briefly and hands back.
+    It never takes over because the policy is slower than it would be itself. Step counts are
+    policy steps at the env's 10 Hz (10 steps = 1 s).
+
+    What it watches, every step the policy drives: the *alignment error* (lateral distance of the
+    plug centre from the slot axis, plus the learned orientation errors - c in AMP envs, a, b, c in
+    6-DoF envs - times half the plug's length, i.e. how far the plug's ends stand off), the depth
+    into the slot and whether the plug presses on something. Triggers, first match wins:
+
+    ============  ============================================================================
+    trigger       condition (defaults)
+    ============  ============================================================================
+    workspace     the plug, moving on for ``workspace_lookahead_steps`` (5 = 0.5 s) at its
+                  speed over the last 0.2 s, would be within ``workspace_margin`` (5 mm) of the
+                  workspace boundary (``WORKSPACE_HALF_XY``, ``WORKSPACE_MAX_Z``); fires during a
+                  cooldown too: a person grabs a robot about to run into its limits
+    drift         the alignment error has grown by more than ``drift_threshold`` (3 mm) above
+                  its smallest value of the last ``drift_steps`` (10 = 1 s): visibly moving away
+    jam           over the last ``jam_steps`` (20 = 2 s) the plug pressed on something on at
+                  least half the steps (vertical force above ``contact_force``, 0.5 N) and made
+                  no progress (below)
+    no_progress   no progress over the last ``no_progress_steps`` (30 = 3 s), in contact or not
+    ============  ============================================================================
+
+    *Progress* over a window: the plug went ``depth_progress`` (0.5 mm) deeper, or the alignment
+    error shrank by ``progress_fraction`` (25 %) of its value at the window start, clipped to
+    [``min_progress``, ``max_progress``] (0.2 mm, 1 mm). Any steady convergence passes: an error
+    that decays with a time constant under ~7 s (2 s window) or ~10 s (3 s window), or closes at
+    0.5 mm/s or more from far away. A plug wiggling in place or resting does not.
+
+    The windows judge the policy on what it did itself: steps the operator drove are left out of
+    them (the progress a correction made is not the policy's), the steps before and after a
+    correction are joined. So a policy that still does nothing after a hand-back is taken over
+    again as soon as the cooldown allows, while one that moves on from the corrected pose (in AMP
+    envs the plug then slides into the slot: progress) is left alone. A trigger is acted on
+    ``reaction_steps`` (2 = 0.2 s) later - the policy keeps driving meanwhile - and the persona's
+    ``reaction_delay_steps`` (1) then delays its commands, so the first correcting command reaches
+    the robot ~0.3 s after the failure shows.
+
+    A correction (commands from the persona, as in expert mode) lasts at least
+    ``min_correction_steps`` (3) and ends once the plug is re-aligned at the slot mouth - lateral
+    error below ``handback_lateral`` (0.3 mm), |c| below ``handback_yaw`` (0.5 deg) and the tip
+    ``handback_depth`` (1 mm) into the slot - or after ``max_correction_steps`` (20 = 2 s),
+    whichever comes first. In AMP envs MP-Net pushes z, so the policy finishes the insertion from
+    there. After a hand-back the operator waits ``cooldown_steps`` (5 = 0.5 s) before it may take
+    over again (except for ``workspace``).
+
+    Why these defaults (a person watching, not a fit to any curve): 0.2-0.3 s is a simple visual
+    reaction time of someone already watching. 3 mm is a tenth of the plug's length, plainly
+    visible, and more than the wander of a policy that is nearly right (its noise moves the plug
+    ~1 mm) but covered in 0.15 s at the top speed of 20 mm/s. The workspace look-ahead of 0.5 s
+    covers the reaction time at that speed (10 mm). A plug pressed down and not moving is seen at
+    a glance, but a policy may pause to feel its way: 2 s of patience; a trend ("is it getting
+    there?") takes longer to judge than a standstill: 3 s, a third of the 9 s horizon. Changes
+    below 0.2 mm (the slot's clearance) are not progress one could see; 25 % in 2 s separates a
+    slow policy from a stuck one. The hand-back is the visible sign that the correction worked: the plug drops into
+    the 1 mm chamfer (0.3 mm is inside it; the HanDD slot admits ~0.7 deg of yaw). 2 s keeps
+    corrections short and targeted; 0.3 s is the shortest button press; 0.5 s is the time to see
+    what the policy does with the plug after letting go.
+
+    Where the policy also commands z (6-DoF envs, ``2 in action_spec.indices``) a correction runs
+    to the end of the episode: nothing pushes the plug into the slot and through the latch after
+    a hand-back but the policy that just failed (a do-nothing policy, handed back an aligned plug,
+    hovers until the time runs out and HIL-SERL's online data held no success), so the person
+    finishes that insertion. The triggers are the same, so a 6-DoF policy that keeps making
+    progress is still left alone.
+
+    ``trigger_counts`` (over the operator's life) and ``corrections`` (this episode: trigger, first
+    step, length, how it ended: ``"aligned"``, ``"max_steps"`` or ``None`` while it runs) record
+    what it did.
 
     :param mode: ``"expert"`` or ``"corrective"``.
-    :param persona: human traits (:class:`HumanPersona`).
+    :param persona: human traits (:class:`HumanPersona`), used for every command it gives.
     :param seed: seed of the operator's own randomness (noise, pauses, mistakes).
-    :param drift_window: steps over which a growing lateral error counts as drifting.
-    :param drift_threshold: lateral error (m) beyond which drifting triggers a takeover.
-    :param stuck_window: steps without z progress in contact that count as jammed.
-    :param correction_steps: longest correction, steps.
-    :param handback_tolerance: lateral error (m) below which a correction may end early (also
-        needs yaw within 1 deg and the plug within ``handback_depth`` of AMP2's exit height).
-        Where the policy also commands z (6-DoF envs) a correction runs to the end of the episode:
-        nothing pushes the plug through the latch after a hand-back but the policy, so the
-        operator finishes the insertion, as a person would.
-    :param handback_depth: how far above AMP2's exit the operator hands back, m.
-    :param cooldown_steps: steps after a correction before the operator may take over again.
-    :param yaw_tolerance: |c| error (rad) beyond which a plug jammed in contact counts as misaligned
-        even when it is centred (before 2026-12-13 only the lateral error counted, so a policy resting
-        centred but turned on the housing was never corrected).
+    :param reaction_steps: steps between a trigger and the takeover.
+    :param drift_steps: window of the drift trigger, steps.
+    :param drift_threshold: growth of the alignment error over that window that counts as drifting, m.
+    :param workspace_margin: distance to the workspace boundary at which the operator grabs the robot, m.
+    :param workspace_lookahead_steps: how far ahead, in steps, the plug's position is extrapolated.
+    :param jam_steps: window of the jam trigger (in contact, no progress), steps.
+    :param no_progress_steps: window of the no-progress trigger, steps.
+    :param progress_fraction: share of the alignment error that must close over a window to count as progress.
+    :param min_progress: smallest closing that counts as progress, m (below it a change is not visible).
+    :param max_progress: closing that always counts as progress, m (far from the slot).
+    :param depth_progress: going this much deeper over a window counts as progress, m.
+    :param contact_force: vertical F/T reading (noise-free) above which the plug presses on something, N.
+    :param handback_lateral: lateral error below which a correction may end, m.
+    :param handback_yaw: |c| below which a correction may end, rad.
+    :param handback_depth: how far the plug tip must have dropped below the slot's top face before a
+        correction may end, m (the person sees it go in).
+    :param min_correction_steps: shortest correction, steps.
+    :param max_correction_steps: longest correction in AMP envs, steps.
+    :param cooldown_steps: steps after a hand-back before the operator may take over again.
     """
 
-    def __init__(self, mode: str = "expert", persona: HumanPersona | None = None, seed: int | None = None,
-                 drift_window: int = 5, drift_threshold: float = 3e-3, stuck_window: int = 15,
-                 correction_steps: int = 60, cooldown_steps: int = 5, handback_tolerance: float = 0.5e-3,
-                 handback_depth: float = 2e-3, yaw_tolerance: float = np.radians(0.5)) -> None:
+    def __init__(self, mode: str = "expert", persona: HumanPersona | None = None, seed: int | None = None, *,
+                 reaction_steps: int = 2, drift_steps: int = 10, drift_threshold: float = 3e-3,
+                 workspace_margin: float = 5e-3, workspace_lookahead_steps: int = 5, jam_steps: int = 20,
+                 no_progress_steps: int = 30, progress_fraction: float = 0.25, min_progress: float = 0.2e-3,
+                 max_progress: float = 1e-3, depth_progress: float = 0.5e-3, contact_force: float = 0.5,
+                 handback_lateral: float = 0.3e-3, handback_yaw: float = np.radians(0.5), handback_depth: float = 1e-3,
+                 min_correction_steps: int = 3, max_correction_steps: int = 20, cooldown_steps: int = 5) -> None:
         if mode not in MODES:
             raise ValueError(f"unknown operator mode {mode!r}; valid: {MODES}")
         self.mode = mode
         self.persona = persona or HumanPersona()
-        self.drift_window, self.drift_threshold = int(drift_window), float(drift_threshold)
-        self.stuck_window, self.correction_steps = int(stuck_window), int(correction_steps)
-        self.cooldown_steps = int(cooldown_steps)
-        self.handback_tolerance = float(handback_tolerance)
+        self.reaction_steps, self.drift_steps = int(reaction_steps), int(drift_steps)
+        self.drift_threshold = float(drift_threshold)
+        self.workspace_margin, self.workspace_lookahead_steps = float(workspace_margin), int(workspace_lookahead_steps)
+        self.jam_steps, self.no_progress_steps = int(jam_steps), int(no_progress_steps)
+        self.progress_fraction, self.min_progress = float(progress_fraction), float(min_progress)
+        self.max_progress, self.depth_progress = float(max_progress), float(depth_progress)
+        self.contact_force = float(contact_force)
+        self.handback_lateral, self.handback_yaw = float(handback_lateral), float(handback_yaw)
         self.handback_depth = float(handback_depth)
-        self.yaw_tolerance = float(yaw_tolerance)
+        self.min_correction_steps, self.max_correction_steps = int(min_correction_steps), int(max_correction_steps)
+        self.cooldown_steps = int(cooldown_steps)
+        self.trigger_counts: dict[str, int] = dict.fromkeys(TRIGGERS, 0)
         self._rng = np.random.default_rng(seed)
         self.reset(None)
 
@@ -111,46 +216,78 @@ class ScriptedOperator:
             self._rng = np.random.default_rng(seed)
         self._guide = guide_for(env) if env is not None else None
         self._delay: deque = deque()
-        self._pause = self._mistake = self._correcting = self._cooldown = 0
+        self._pause = self._mistake = 0
         self._axis: int | None = None
-        self._errors: deque = deque(maxlen=max(self.drift_window, self.stuck_window) + 1)
-        self._depths: deque = deque(maxlen=self.stuck_window + 1)
-        self._yaws: deque = deque(maxlen=self.stuck_window + 1)
+        self._step = 0
+        self._cooldown = 0
+        self._pending: tuple[str, int] | None = None  # (trigger, steps until the takeover)
+        self._correction: dict | None = None
+        self._seen: deque = deque(maxlen=max(self.drift_steps, self.jam_steps, self.no_progress_steps) + 1)
+        self._last_error = self._last_depth = 0.0
+        self._positions: deque = deque(maxlen=_MOTION_STEPS + 1)
+        self._operator_drove = False
+        self.corrections: list[dict] = []
 
-    # ------------------------------------------------------------------ when to take over
+    # ------------------------------------------------------------------ what it watches
 
-    def _off_track(self, env) -> bool:
-        sim = env.unwrapped.sim
-        x, y, z, _, _, c = sim.tcp_pose6()
-        lateral = float(np.hypot(x, y))
-        self._errors.append(lateral)
-        self._depths.append(float(z))
-        self._yaws.append(abs(float(c)))
-        if self._cooldown > 0:
-            self._cooldown -= 1
+    def _remember(self, env) -> None:
+        """Add the current step to the memory; the steps the operator drove are not the policy's doing."""
+        u = env.unwrapped
+        pose = u.sim.tcp_pose6()
+        rotation_axes = [i for i in u.action_spec.indices if i >= 3]
+        lever = u.connector.size_x / 2
+        error = float(np.hypot(pose[0], pose[1]) + lever * np.sum(np.abs(pose[rotation_axes])))
+        depth = -float(pose[2])
+        contact = bool(u.sim.contact_wrench()[2] > self.contact_force)
+        last = self._seen[-1] if self._seen else None
+        if last is None:
+            own_error, own_depth = error, depth
+        elif self._operator_drove:
+            own_error, own_depth = last.own_error, last.own_depth
+        else:
+            own_error = last.own_error + error - self._last_error
+            own_depth = last.own_depth + depth - self._last_depth
+        self._last_error, self._last_depth, self._operator_drove = error, depth, False
+        self._seen.append(_Seen(error, own_error, own_depth, contact))
+
+    def _progressed(self, old: _Seen, new: _Seen) -> bool:
+        needed = min(max(self.progress_fraction * old.error, self.min_progress), self.max_progress)
+        return old.own_error - new.own_error >= needed or new.own_depth - old.own_depth >= self.depth_progress
+
+    def _window(self, steps: int) -> list[_Seen] | None:
+        """The last ``steps + 1`` samples (a window ``steps`` long), or ``None`` while fewer were seen."""
+        if len(self._seen) <= steps:
+            return None
+        return list(self._seen)[-steps - 1:]
+
+    def _leaving_workspace(self) -> bool:
+        """The plug, moving on as over the last steps, would be within the margin of the workspace's edge."""
+        if len(self._positions) < 2:
             return False
-        errors = list(self._errors)
-        drifting = (len(errors) > self.drift_window and lateral > self.drift_threshold
-                    and errors[-1] > errors[-1 - self.drift_window] + 0.5e-3)
-        # no progress: still more than 1 mm off after stuck_window steps without closing 1 mm
-        stalled = (len(errors) > self.stuck_window and lateral > 1e-3
-                   and errors[-1 - self.stuck_window] - errors[-1] < 1e-3)
-        depths = list(self._depths)
-        in_contact = sim.contact_wrench()[2] > 0.5
-        # jammed: in contact, misaligned, and neither going down nor closing in laterally (sliding
-        # over the housing towards the slot is progress, not a jam)
-        # Misaligned counts the yaw too: a plug centred on the slot but turned by more than the
-        # slot admits (~2 x clearance / length = 0.7 deg for HanDD) sits on the housing for good.
-        yaws = list(self._yaws)
-        misaligned = lateral > 0.3e-3 or yaws[-1] > self.yaw_tolerance
-        w = self.stuck_window
-        stuck = (len(depths) > w and in_contact and misaligned and depths[-1 - w] - depths[-1] < 0.2e-3
-                 and errors[-1 - w] - errors[-1] < 0.5e-3 and yaws[-1 - w] - yaws[-1] < np.radians(0.5))
-        # hovering (z learned, 6-DoF): aligned or not, the plug has not gone 1 mm deeper in
-        # stuck_window steps. In AMP envs MP-Net force control pushes z; here only the policy can.
-        hovering = (self._z_learned(env) and len(depths) > w and not sim.is_seated()
-                    and depths[-1 - w] - depths[-1] < 1e-3)
-        return drifting or stuck or stalled or hovering
+        positions = list(self._positions)
+        velocity = (positions[-1] - positions[0]) / (len(positions) - 1)  # per step, seen over 0.2 s
+        ahead = positions[-1] + velocity * self.workspace_lookahead_steps
+        limit_xy = WORKSPACE_HALF_XY - self.workspace_margin
+        return bool(abs(ahead[0]) > limit_xy or abs(ahead[1]) > limit_xy
+                    or ahead[2] > WORKSPACE_MAX_Z - self.workspace_margin)
+
+    def _failure(self, env) -> str | None:
+        """The trigger the current step shows (see the class docstring), or ``None``."""
+        if self._leaving_workspace():
+            return "workspace"
+        if self._cooldown > 0:
+            return None
+        now = self._seen[-1]
+        recent = list(self._seen)[-self.drift_steps - 1:]
+        if now.own_error - min(s.own_error for s in recent) > self.drift_threshold:
+            return "drift"
+        window = self._window(self.jam_steps)
+        if window and 2 * sum(s.contact for s in window) >= len(window) and not self._progressed(window[0], now):
+            return "jam"
+        window = self._window(self.no_progress_steps)
+        if window and not self._progressed(window[0], now):
+            return "no_progress"
+        return None
 
     @staticmethod
     def _z_learned(env) -> bool:
@@ -186,16 +323,36 @@ class ScriptedOperator:
             return np.zeros(6)
         return self._delay.popleft()
 
+    # ------------------------------------------------------------------ corrections
+
     def _aligned(self, env) -> bool:
-        """Safe to hand back: aligned (lateral error and yaw small) and the plug deep in the slot, a few
-        mm above where AMP2 ends - an operator who took over finishes the insertion; handing back at the
-        slot's mouth let a still-poor policy wedge the plug against the walls until the time ran out."""
-        u = env.unwrapped
+        """Re-aligned: a correction may hand back (never in 6-DoF envs, see the class docstring)."""
         if self._z_learned(env):
-            return False  # see handback_tolerance: the operator finishes a 6-DoF insertion
-        x, y, z, _, _, c = u.sim.tcp_pose6()
-        deep = z < -(u.connector.depth - u.net_params.amp_exit_height - self.handback_depth)
-        return bool(np.hypot(x, y) < self.handback_tolerance and abs(c) < np.radians(1.0) and deep)
+            return False
+        x, y, z, _, _, c = env.unwrapped.sim.tcp_pose6()
+        return bool(np.hypot(x, y) < self.handback_lateral and abs(c) < self.handback_yaw and -z >= self.handback_depth)
+
+    def _start_correction(self, trigger: str) -> None:
+        self.trigger_counts[trigger] += 1
+        # start: the episode's step index (0 = its first step) at which the operator's command first runs
+        self._correction = {"trigger": trigger, "start": self._step - 1, "steps": 0, "ended": None}
+        self.corrections.append(self._correction)
+        self._delay.clear()
+        self._axis = None
+
+    def _continue_correction(self, env) -> bool:
+        """Count one more corrected step; ``False`` (and the hand-back) when the correction is over."""
+        c = self._correction
+        if c["steps"] >= self.min_correction_steps and self._aligned(env):
+            c["ended"] = "aligned"
+        elif c["steps"] >= self.max_correction_steps and not self._z_learned(env):
+            c["ended"] = "max_steps"
+        if c["ended"] is not None:
+            self._correction = None
+            self._cooldown = self.cooldown_steps
+            return False
+        c["steps"] += 1
+        return True
 
     @staticmethod
     def _guide_error(env) -> np.ndarray:
@@ -207,17 +364,26 @@ class ScriptedOperator:
             self._guide = guide_for(env)
         if self.mode == "expert":
             return self._command(env)
-        if self._correcting > 0:
-            self._correcting -= 1
-            if self._correcting == 0 or self._aligned(env):
-                self._correcting = 0
-                self._cooldown = self.cooldown_steps
+        self._step += 1
+        self._positions.append(env.unwrapped.sim.tcp_pose6()[:3].copy())
+        if self._correction is not None:
+            if self._continue_correction(env):
+                return self._command(env)
+            # handed back: the steps it drove are left out of the policy's record
+        self._remember(env)
+        if self._pending is None:
+            trigger = self._failure(env)
+            if trigger is not None:
+                self._pending = (trigger, self.reaction_steps)
+        self._cooldown = max(self._cooldown - 1, 0)
+        if self._pending is not None:
+            trigger, wait = self._pending
+            if wait > 0:
+                self._pending = (trigger, wait - 1)
                 return None
-            return self._command(env)
-        if self._off_track(env):
-            # 6-DoF: to the end of the episode (see handback_tolerance)
-            self._correcting = (env.unwrapped.max_episode_steps if self._z_learned(env) else self.correction_steps) - 1
-            self._delay.clear()
-            self._axis = None
+            self._pending = None
+            self._start_correction(trigger)
+            self._continue_correction(env)
+            self._operator_drove = True
             return self._command(env)
         return None

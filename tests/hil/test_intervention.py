@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -9,6 +11,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import share_rl_envs  # noqa: F401
 from share_rl_envs.hil import HumanPersona, InterventionWrapper, ScriptedOperator
+from share_rl_envs.registration import env_id
 
 
 class FixedOperator:
@@ -99,7 +102,7 @@ def test_expert_operator_solves_the_amp_task() -> None:
 
 
 def test_corrective_operator_steps_in_when_the_policy_drifts_away() -> None:
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), ScriptedOperator("corrective"))
+    env = InterventionWrapper(gym.make(env_id("handd", "AMP"), vision=False), ScriptedOperator("corrective"))
     env.reset(seed=0)
     away = np.array([1.0, 0.0, 0.0], dtype=np.float32)  # +x: further from the slot (reset is at x ~ +20 mm)
     flags = [env.step(away)[4]["intervention"] for _ in range(30)]
@@ -122,7 +125,7 @@ def test_corrective_operator_steps_in_when_the_policy_drifts_away() -> None:
 
 def test_corrective_operator_corrects_a_centred_but_turned_plug_resting_on_the_housing() -> None:
     """A human sees a plug that sits centred but turned on the housing and rotates it; so must the persona."""
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), ScriptedOperator("corrective", seed=0))
+    env = InterventionWrapper(gym.make(env_id("handd", "AMP"), vision=False), ScriptedOperator("corrective", seed=0))
     env.reset(seed=0, options={"tcp_position": [0.0, 0.0, 0.01], "tcp_rotvec": [0.0, 0.0, np.radians(3.0)]})
     still = np.zeros(3, dtype=np.float32)  # the policy does nothing: centred, 3 deg off in c
     flags = [env.step(still)[4]["intervention"] for _ in range(30)]
@@ -134,8 +137,13 @@ def test_corrective_operator_corrects_a_centred_but_turned_plug_resting_on_the_h
 
 def test_corrective_operator_finishes_a_6dof_insertion_for_a_policy_that_does_nothing() -> None:
     """In 6-DoF envs only the policy pushes z: an operator that hands back once aligned (as in AMP
-    envs) left every corrected episode hovering, and HIL-SERL's online data held no success."""
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-6DoF-v1", vision=False), ScriptedOperator("corrective", seed=0))
+    envs) left every corrected episode hovering, and HIL-SERL's online data held no success. It waits
+    3 s to see no progress, then finishes. A whole 6-DoF insertion takes the persona 7-10 s, more than
+    the 6 s the 90-step horizon then leaves, so the horizon is raised here to see it through."""
+    spec = gym.spec(env_id("handd", "6DoF"))
+    spec = dataclasses.replace(spec, kwargs={**spec.kwargs, "max_episode_steps": 150}, max_episode_steps=None)
+    operator = ScriptedOperator("corrective", seed=0)
+    env = InterventionWrapper(gym.make(spec, vision=False), operator)
     still = np.zeros(6, dtype=np.float32)
     outcomes = []
     for k in range(6):
@@ -145,11 +153,12 @@ def test_corrective_operator_finishes_a_6dof_insertion_for_a_policy_that_does_no
             _, _, terminated, truncated, info = env.step(still)
             flags.append(info["intervention"])
             done = terminated or truncated
-        assert not any(flags[:15]), "the operator first waits to see the plug hover"
+        assert not any(flags[:operator.no_progress_steps]), "the operator first waits to see no progress"
         i = flags.index(True)
         assert all(flags[i:]), "once it took over, it finishes: no hand-back in 6-DoF"
+        assert [c["trigger"] for c in operator.corrections] == ["no_progress"]
         outcomes.append(info["is_success"])
-    assert sum(outcomes) >= 2
+    assert sum(outcomes) >= 4
 
 
 def test_works_under_an_sb3_vec_env() -> None:

@@ -38,13 +38,28 @@ def shift_images(images: th.Tensor, shifts: th.Tensor) -> th.Tensor:
     :param shifts: ``(N, 2)`` integer ``(dy, dx)``; ``out[:, :, y, x] = images[:, :, y - dy, x - dx]``
         inside the frame, the border pixel beyond it.
     """
-    n, _, h, w = images.shape
+    n, c, h, w = images.shape
     pad = int(shifts.abs().max()) if len(shifts) else 0
     if pad == 0:
         return images.float()
     padded = nn.functional.pad(images.float(), (pad, pad, pad, pad), mode="replicate")
-    return th.stack([padded[i, :, pad - dy:pad - dy + h, pad - dx:pad - dx + w]
-                     for i, (dy, dx) in enumerate(shifts.tolist())])
+    device = images.device
+    shifts = shifts.to(device=device, dtype=th.long)
+    rows = th.arange(h, device=device) + pad - shifts[:, :1]  # (N, h): the padded row each output row reads
+    cols = th.arange(w, device=device) + pad - shifts[:, 1:]  # (N, w)
+    return padded[th.arange(n, device=device)[:, None, None, None], th.arange(c, device=device)[:, None, None],
+                  rows[:, None, :, None], cols[:, None, None, :]]
+
+
+def spatial_embedding(fmap: th.Tensor, kernel: th.Tensor) -> th.Tensor:
+    """Per channel, ``K`` learned weightings of its spatial map: ``(B, C, h, w), (C, h, w, K) -> (B, C * K)``
+    (``einsum("bchw,chwk->bck")`` flattened)."""
+    b, c, h, w = fmap.shape
+    k = kernel.shape[-1]
+    # one matmul per channel with the batch as the wide output dimension: (K, hw) @ (hw, B); einsum's
+    # (B, hw) @ (hw, K) form runs narrower, slower products on a CPU
+    out = th.bmm(kernel.reshape(c, h * w, k).transpose(1, 2), fmap.reshape(b, c, h * w).permute(1, 2, 0))
+    return out.permute(2, 0, 1).reshape(b, c * k)
 
 
 def encode_images(encoder: ResNet10, images: np.ndarray, chunk: int = 128) -> np.ndarray:
@@ -153,6 +168,5 @@ class SpatialEmbeddingExtractor(BaseFeaturesExtractor):
                 maps = th.cat([fmap.unsqueeze(1), observations[SHIFTED_KEY]], dim=1)
                 pick = th.randint(0, maps.shape[1], (maps.shape[0],), device=fmap.device)
                 fmap = maps[th.arange(maps.shape[0], device=fmap.device), pick]
-            embedded = th.einsum("bchw,chwk->bck", fmap, self.kernel).flatten(1)
-            parts.append(self.bottleneck(embedded))
+            parts.append(self.bottleneck(spatial_embedding(fmap, self.kernel)))
         return th.cat(parts, dim=1)

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import torch as th
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor, FlattenExtractor
-from stable_baselines3.sac.policies import Actor, SACPolicy
+from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
 from torch import nn
 
 from share_rl_algos.common.ensemble import EnsembleCritic
@@ -19,9 +20,41 @@ def layer_norm_mlp(in_dim: int, net_arch: list[int], activation_fn: type[nn.Modu
     return nn.Sequential(*layers)
 
 
+def fast_adam_kwargs() -> dict[str, Any]:
+    """Keyword arguments for ``torch.optim.Adam`` that pick its fused kernel where this torch has one for the
+    CPU (else the multi-tensor ``foreach`` one): the default single-tensor loop is several times slower there."""
+    try:
+        from torch.utils._foreach_utils import _get_fused_kernels_supported_devices
+        fused = "cpu" in _get_fused_kernels_supported_devices()
+    except ImportError:  # a torch without the helper: multi-tensor is available on every device
+        fused = False
+    return {"fused": True} if fused else {"foreach": True}
+
+
+class RLPDActor(Actor):
+    """SB3's SAC actor, which can also start from features already extracted (:meth:`dist_params_from_features`)."""
+
+    def get_action_dist_params(self, obs) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
+        return self.dist_params_from_features(self.extract_features(obs, self.features_extractor))
+
+    def dist_params_from_features(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
+        """SB3's ``get_action_dist_params`` after the features extractor: mean, log std and the gSDE latent.
+
+        :param features: the output of this actor's features extractor.
+        """
+        latent_pi = self.latent_pi(features)
+        mean_actions = self.mu(latent_pi)
+        if self.use_sde:
+            return mean_actions, self.log_std, dict(latent_sde=latent_pi)
+        log_std = th.clamp(self.log_std(latent_pi), LOG_STD_MIN, LOG_STD_MAX)  # type: ignore[operator]
+        return mean_actions, log_std, {}
+
+
 class RLPDPolicy(SACPolicy):
     """SAC policy whose critic is an :class:`EnsembleCritic` (``n_critics`` of them) and whose MLPs
-    carry LayerNorm (``layer_norm=True``); defaults per the paper: 2 x 256 SiLU.
+    carry LayerNorm (``layer_norm=True``); defaults per the paper: 2 x 256 SiLU. With the default
+    optimizer (Adam) and no ``fused`` / ``foreach`` in ``optimizer_kwargs``, Adam runs its fused
+    kernel (:func:`fast_adam_kwargs`; same update, several times faster on a CPU than SB3's default).
 
     :param layer_norm: LayerNorm in actor and critic hidden layers.
     """
@@ -29,15 +62,21 @@ class RLPDPolicy(SACPolicy):
     def __init__(self, *args: Any, layer_norm: bool = True, **kwargs: Any) -> None:
         kwargs.setdefault("net_arch", [256, 256])
         kwargs.setdefault("activation_fn", nn.SiLU)
+        if kwargs.get("optimizer_class", th.optim.Adam) is th.optim.Adam:
+            optimizer_kwargs = dict(kwargs.get("optimizer_kwargs") or {})
+            if "fused" not in optimizer_kwargs and "foreach" not in optimizer_kwargs:
+                optimizer_kwargs.update(fast_adam_kwargs())
+            kwargs["optimizer_kwargs"] = optimizer_kwargs
         self.layer_norm = layer_norm
         super().__init__(*args, **kwargs)
 
-    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:
-        actor = super().make_actor(features_extractor)
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> RLPDActor:
+        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        actor = RLPDActor(**actor_kwargs)
         if self.layer_norm:
             arch = self.actor_kwargs["net_arch"]
-            actor.latent_pi = layer_norm_mlp(actor.features_dim, arch, self.actor_kwargs["activation_fn"]).to(self.device)
-        return actor
+            actor.latent_pi = layer_norm_mlp(actor.features_dim, arch, self.actor_kwargs["activation_fn"])
+        return actor.to(self.device)
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> EnsembleCritic:
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)

@@ -7,6 +7,7 @@ sb3-contrib's TQC), so ``learn``, ``predict``, callbacks, logging, ``save``/``lo
 
 from __future__ import annotations
 
+from collections import defaultdict
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -20,11 +21,13 @@ from stable_baselines3.sac import SAC
 
 from share_rl_algos.common.buffers import DemoOnlineReplayBuffer
 from share_rl_algos.common.interventions import InterventionMixin
-from share_rl_algos.rlpd.policies import MlpRLPDPolicy, MultiInputRLPDPolicy, RLPDPolicy
+from share_rl_algos.rlpd.policies import MlpRLPDPolicy, MultiInputRLPDPolicy, RLPDActor, RLPDPolicy
 from share_rl_algos.rlpd.presets import DEFAULT_PRESET, resolve
 
 Q_REDUCTIONS = ("mean", "min")
 ACTOR_UPDATES = ("last", "every")
+#: Optimizer param-group keys that pick a kernel, not the update (:meth:`RLPD.set_parameters`).
+_KERNEL_KEYS = ("fused", "foreach")
 
 SelfRLPD = TypeVar("SelfRLPD", bound="RLPD")
 
@@ -104,6 +107,13 @@ class RLPD(InterventionMixin, SAC):
 
     Intervened steps are stored with the executed action
     (:class:`~share_rl_algos.common.interventions.InterventionMixin`).
+
+    A gradient step computes what the plain one would, with less work: only the m target critics of the
+    min are evaluated; the actor loss reads the critics with their weights detached and the critic's
+    features of the batch extracted once, without gradient (the actor loss trains the actor only, as in
+    SB3, where the critics' gradients from it are discarded), and the Q-filter reuses them; with
+    ``share_features_extractor=True`` one forward of the extractor serves actor and critic; Adam runs its
+    fused kernel (:class:`~share_rl_algos.rlpd.policies.RLPDPolicy`); losses stay on the device until logged.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
@@ -222,7 +232,22 @@ class RLPD(InterventionMixin, SAC):
                              tb_log_name=tb_log_name, reset_num_timesteps=reset_num_timesteps,
                              progress_bar=progress_bar)
 
-    def _temperature(self, log_prob: th.Tensor) -> tuple[th.Tensor, float | None]:
+    def set_parameters(self, load_path_or_dict, exact_match: bool = True, device: th.device | str = "auto") -> None:
+        # Saved optimizer state carries the saving run's Adam kernel (``fused`` / ``foreach``, e.g. the slow
+        # single-tensor one of a file written before RLPDPolicy chose the fused kernel); this run's choice wins.
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        kernels = [[{k: g[k] for k in _KERNEL_KEYS if k in g} for g in opt.param_groups] for opt in optimizers]
+        super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
+        for opt, groups in zip(optimizers, kernels, strict=True):
+            for group, kernel in zip(opt.param_groups, groups, strict=True):
+                group.update(kernel)
+                if group.get("fused"):  # the fused kernel keeps its step counts as float32 next to the parameters
+                    for param in group["params"]:
+                        state = opt.state.get(param, {})
+                        if "step" in state:
+                            state["step"] = th.as_tensor(state["step"], dtype=th.float32, device=param.device)
+
+    def _temperature(self, log_prob: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
         if self.ent_coef_optimizer is None:
             return self.ent_coef_tensor, None
         ent_coef = th.exp(self.log_ent_coef.detach())
@@ -230,7 +255,7 @@ class RLPD(InterventionMixin, SAC):
         self.ent_coef_optimizer.zero_grad()
         loss.backward()
         self.ent_coef_optimizer.step()
-        return ent_coef, loss.item()
+        return ent_coef, loss.detach()
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         self.policy.set_training_mode(True)
@@ -238,74 +263,103 @@ class RLPD(InterventionMixin, SAC):
         if self.ent_coef_optimizer is not None:
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)
-        critic_losses, actor_losses, ent_coefs, ent_losses, q_means, bc_losses, bc_kept = [], [], [], [], [], [], []
+        # with an extractor shared by actor and critic, one forward of a batch's observations serves both
+        shared = self.policy.share_features_extractor and isinstance(self.actor, RLPDActor)
+        logs: dict[str, list[th.Tensor]] = defaultdict(list)  # tensors: no host sync per gradient step
         for step in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            discounts = data.discounts if data.discounts is not None else self.gamma
             if self.use_sde:  # log_std has changed since the last sample (as SAC does)
                 self.actor.reset_noise()
-            ent_coef = th.exp(self.log_ent_coef.detach()) if self.ent_coef_optimizer is not None else self.ent_coef_tensor
-            with th.no_grad():
-                next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)
-                next_q = self.critic_target.q_all(data.next_observations, next_actions)  # (E, B)
-                subset = th.randperm(self.n_critics, device=next_q.device)[: self.critic_subset]
-                next_q = next_q[subset].min(dim=0).values.unsqueeze(1)
-                if self.entropy_backup:
-                    next_q = next_q - ent_coef * next_log_prob.reshape(-1, 1)
-                target = data.rewards + (1 - data.dones) * discounts * next_q  # (B, 1)
-            q = self.critic.q_all(data.observations, data.actions)  # (E, B)
-            critic_loss = 0.5 * ((q - target.T) ** 2).mean(dim=1).sum()
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            self.critic.optimizer.step()
-            critic_losses.append(critic_loss.item())
-            q_means.append(q.mean().item())
+            update_actor = self.actor_update == "every" or step == gradient_steps - 1
+            actor_features = None
+            if shared and update_actor:
+                actor_features = self.actor.extract_features(data.observations, self.actor.features_extractor)
+            self._critic_step(data, None if actor_features is None else actor_features.detach(), logs)
             if (self._n_updates + step) % self.target_update_interval == 0:
                 # counted over the run, not per call as in SAC (there an interval above gradient_steps
                 # would update on every call)
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                foreach_polyak_update(list(self.critic.parameters()), list(self.critic_target.parameters()), self.tau)
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-            if self.actor_update == "every" or step == gradient_steps - 1:
-                mean, log_std, dist_kwargs = self.actor.get_action_dist_params(data.observations)
-                actions_pi, log_prob = self.actor.action_dist.log_prob_from_params(mean, log_std, **dist_kwargs)
-                log_prob = log_prob.reshape(-1, 1)
-                ent_coef, ent_loss = self._temperature(log_prob)
-                q_pi = self._reduce_q(self.critic.q_all(data.observations, actions_pi))
-                actor_loss = (ent_coef * log_prob.flatten() - q_pi).mean()
-                n_demo = self._demo_rows(batch_size)
-                if self.bc_coef > 0 and n_demo > 0:
-                    demo_actions = data.actions[:n_demo].clamp(-1 + 1e-4, 1 - 1e-4)  # atanh is infinite at +-1
-                    nll = -self._demo_distribution(mean, log_std, dist_kwargs, n_demo).log_prob(demo_actions)
-                    if self.bc_q_filter:
-                        with th.no_grad():
-                            demo_obs = _rows(data.observations, n_demo)
-                            keep = (self._reduce_q(self.critic.q_all(demo_obs, data.actions[:n_demo]))
-                                    > q_pi[:n_demo]).float()
-                        nll = nll * keep
-                        bc_kept.append(keep.mean().item())
-                    bc_nll = nll.mean()
-                    actor_loss = actor_loss + self.bc_coef * bc_nll
-                    bc_losses.append(bc_nll.item())
-                self.actor.optimizer.zero_grad()
-                actor_loss.backward()
-                self.actor.optimizer.step()
-                actor_losses.append(actor_loss.item())
-                ent_coefs.append(float(ent_coef))
-                if ent_loss is not None:
-                    ent_losses.append(ent_loss)
+            if update_actor:
+                self._actor_step(data, batch_size, actor_features, logs)
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
-        self.logger.record("train/q_mean", float(np.mean(q_means)))
-        if actor_losses:
-            self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
-            self.logger.record("train/ent_coef", float(np.mean(ent_coefs)))
-        if ent_losses:
-            self.logger.record("train/ent_coef_loss", float(np.mean(ent_losses)))
-        if bc_losses:
-            self.logger.record("train/bc_nll", float(np.mean(bc_losses)))
-        if bc_kept:
-            self.logger.record("train/bc_kept", float(np.mean(bc_kept)))
+        for key, name in (("critic_loss", "critic_loss"), ("q_mean", "q_mean"), ("actor_loss", "actor_loss"),
+                          ("ent_coef", "ent_coef"), ("ent_loss", "ent_coef_loss"), ("bc_nll", "bc_nll"),
+                          ("bc_kept", "bc_kept")):
+            if logs[key]:
+                self.logger.record(f"train/{name}", float(th.stack(logs[key]).double().mean()))
+
+    def _critic_step(self, data, obs_features: th.Tensor | None, logs: dict[str, list[th.Tensor]]) -> None:
+        """One TD step of the ensemble on a batch.
+
+        :param obs_features: the critic's features of ``data.observations`` when already computed (a shared
+            extractor, detached); None = extract them here.
+        """
+        discounts = data.discounts if data.discounts is not None else self.gamma
+        ent_coef = th.exp(self.log_ent_coef.detach()) if self.ent_coef_optimizer is not None else self.ent_coef_tensor
+        with th.no_grad():
+            next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)
+            subset = th.randperm(self.n_critics, device=self.device)[: self.critic_subset]
+            # only the m target critics of the min are evaluated (all E when m = E: the min ignores the order)
+            members = None if self.critic_subset == self.n_critics else subset
+            next_q = self.critic_target.q_all(data.next_observations, next_actions, members)  # (m, B)
+            next_q = next_q.min(dim=0).values.unsqueeze(1)
+            if self.entropy_backup:
+                next_q = next_q - ent_coef * next_log_prob.reshape(-1, 1)
+            target = data.rewards + (1 - data.dones) * discounts * next_q  # (B, 1)
+        features = self.critic.features(data.observations) if obs_features is None else obs_features
+        q = self.critic.q_from_features(features, data.actions)  # (E, B)
+        critic_loss = 0.5 * ((q - target.T) ** 2).mean(dim=1).sum()
+        self.critic.optimizer.zero_grad()
+        critic_loss.backward()
+        self.critic.optimizer.step()
+        logs["critic_loss"].append(critic_loss.detach())
+        logs["q_mean"].append(q.detach().mean())
+
+    def _actor_step(self, data, batch_size: int, features: th.Tensor | None,
+                    logs: dict[str, list[th.Tensor]]) -> None:
+        """One step of actor (+ BC term) and temperature on a batch, against the critics as they are now.
+
+        :param features: the actor's features of ``data.observations`` (with gradient) when already computed
+            (a shared extractor); None = extract them here.
+        """
+        obs = data.observations
+        if features is not None:
+            mean, log_std, dist_kwargs = self.actor.dist_params_from_features(features)
+        else:
+            mean, log_std, dist_kwargs = self.actor.get_action_dist_params(obs)
+        actions_pi, log_prob = self.actor.action_dist.log_prob_from_params(mean, log_std, **dist_kwargs)
+        log_prob = log_prob.reshape(-1, 1)
+        ent_coef, ent_loss = self._temperature(log_prob)
+        if features is not None:
+            critic_features = features.detach()  # SB3: the critic loss does not train a shared extractor
+        else:
+            with th.no_grad():  # the actor loss trains the actor only: the critic's own extractor needs no gradient
+                critic_features = self.critic.features(obs)
+        # gradients reach the actor through the actions only, none the critics' weights
+        q_pi = self._reduce_q(self.critic.q_from_features(critic_features, actions_pi, detach_params=True))
+        actor_loss = (ent_coef * log_prob.flatten() - q_pi).mean()
+        n_demo = self._demo_rows(batch_size)
+        if self.bc_coef > 0 and n_demo > 0:
+            demo_actions = data.actions[:n_demo].clamp(-1 + 1e-4, 1 - 1e-4)  # atanh is infinite at +-1
+            nll = -self._demo_distribution(mean, log_std, dist_kwargs, n_demo).log_prob(demo_actions)
+            if self.bc_q_filter:
+                with th.no_grad():
+                    q_demo = self.critic.q_from_features(critic_features[:n_demo], data.actions[:n_demo])
+                    keep = (self._reduce_q(q_demo) > q_pi[:n_demo]).float()
+                nll = nll * keep
+                logs["bc_kept"].append(keep.mean())
+            bc_nll = nll.mean()
+            actor_loss = actor_loss + self.bc_coef * bc_nll
+            logs["bc_nll"].append(bc_nll.detach())
+        self.actor.optimizer.zero_grad()
+        actor_loss.backward()
+        self.actor.optimizer.step()
+        logs["actor_loss"].append(actor_loss.detach())
+        logs["ent_coef"].append(th.as_tensor(ent_coef).detach().reshape(()))
+        if ent_loss is not None:
+            logs["ent_loss"].append(ent_loss)
 
     def _demo_distribution(self, mean: th.Tensor, log_std: th.Tensor, dist_kwargs: dict[str, th.Tensor], n: int):
         """The policy's action distribution on the first ``n`` (demo) rows of a batch."""
@@ -324,6 +378,13 @@ class RLPD(InterventionMixin, SAC):
         return split(batch_size)[0] if split is not None else 0
 
 
-def _rows(observations, n: int):
-    """The first ``n`` rows of a batch of (Dict or array) observations."""
-    return {k: v[:n] for k, v in observations.items()} if isinstance(observations, dict) else observations[:n]
+def foreach_polyak_update(params: list[th.Tensor], target_params: list[th.Tensor], tau: float) -> None:
+    """SB3's ``polyak_update`` (the same in-place arithmetic: ``t = t * (1 - tau) + tau * p``) as two multi-tensor ops.
+
+    :raises ValueError: the two lists differ in length.
+    """
+    if len(params) != len(target_params):
+        raise ValueError(f"{len(params)} parameters against {len(target_params)} target parameters")
+    with th.no_grad():
+        th._foreach_mul_(target_params, 1 - tau)
+        th._foreach_add_(target_params, params, alpha=tau)

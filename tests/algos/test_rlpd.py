@@ -255,14 +255,13 @@ def test_target_update_interval_counts_gradient_steps_over_the_run(monkeypatch) 
         model.replay_buffer.add(*(np.zeros((1, 3), np.float32),) * 2, np.zeros((1, 1), np.float32), np.zeros(1),
                                 np.zeros(1), [{}])
     soft_updates = []
-    real = rlpd_module.polyak_update
+    real = rlpd_module.foreach_polyak_update
 
     def spy(params, target_params, tau):
-        if tau != 1.0:  # the batch-norm statistics copy is the other call
-            soft_updates.append(model._n_updates)
+        soft_updates.append(model._n_updates)
         real(params, target_params, tau)
 
-    monkeypatch.setattr(rlpd_module, "polyak_update", spy)
+    monkeypatch.setattr(rlpd_module, "foreach_polyak_update", spy)
     before = [p.clone() for p in model.critic_target.parameters()]
     model.train(gradient_steps=2, batch_size=8)  # global steps 0, 1
     model.train(gradient_steps=2, batch_size=8)  # 2, 3

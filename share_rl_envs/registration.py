@@ -7,7 +7,7 @@ warn at construction (:class:`OutdatedEnvWarning`), naming the newest id and wha
 
 Build ids with :func:`env_id` rather than by string formatting::
 
-    env_id("wide", "6DoF")             # 'ShareRL/Wide-6DoF-v1'
+    env_id("wide", "6DoF")             # 'ShareRL/Wide-6DoF-v2'
     env_id("handd", "AMP", version=0)  # 'ShareRL/HanDD-AMP-v0'
 
 Importing this module is cheap (no MuJoCo): the entry points are strings.
@@ -88,12 +88,25 @@ VARIANTS = (
     Variant("wide", "6DoF"),
     Variant("twin_key", "6DoF"),
 )
+#: The constructor arguments that give v1's behaviour in a v2 env (and so in every older one).
+_V1_KWARGS = MappingProxyType({
+    "ft_bandwidth_hz": None,
+    "force_speed_limit": None,
+    "bounded_velocity_lead": False,
+    "level_on_approach": False,
+    "paper_cycle_time": False,
+})
 #: Every version, oldest first; the last one is the newest.
 VERSIONS = (
-    Version(0, "initial release", {"require_in_slot": False}),
+    Version(0, "initial release", {"require_in_slot": False, **_V1_KWARGS}),
     Version(1, "success needs the plug inside the slot: at full depth its centre within 1 mm of the slot axis "
                "(SEATED_LATERAL_TOLERANCE in share_rl_envs/sim/insertion_sim.py); v0 also counted a plug pushed "
-               "down beside the housing, where no latch is touched, as inserted"),
+               "down beside the housing, where no latch is touched, as inserted", dict(_V1_KWARGS)),
+    Version(2, "the paper's cycle time (info['cycle_time'] ends at the success condition, a failure counts the "
+               "horizon; info['full_cycle_time'] has everything); contact forces bounded at impact: the F/T "
+               "reading is a 500 Hz stream through a 200 Hz low-pass, FORCE axes move at most 10 mm/s in free "
+               "space, velocity targets lead by at most the contact force, MP1 levels a and b as in the "
+               "paper's MP-Net"),
 )
 NEWEST_VERSION = VERSIONS[-1].number
 

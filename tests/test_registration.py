@@ -32,22 +32,27 @@ def test_the_registry_holds_exactly_the_tables_rows() -> None:
 
 
 def test_newest_ids_keep_their_published_kwargs() -> None:
-    """The newest rows must register what v1 always did (committed results depend on it)."""
+    """The newest rows register only the variant's own arguments; v1 rows what restores v1 (results depend on it)."""
     expected = {
-        "ShareRL/HanDD-AMP-v1": {}, "ShareRL/HanDD-6DoF-v1": {}, "ShareRL/HanDD-AMP-NoVision-v1": {"vision": False},
-        "ShareRL/Wide-AMP-v1": {"connector": "wide"}, "ShareRL/TwinKey-AMP-v1": {"connector": "twin_key"},
-        "ShareRL/Wide-6DoF-v1": {"connector": "wide"}, "ShareRL/TwinKey-6DoF-v1": {"connector": "twin_key"},
+        "ShareRL/HanDD-AMP-v2": {}, "ShareRL/HanDD-6DoF-v2": {}, "ShareRL/HanDD-AMP-NoVision-v2": {"vision": False},
+        "ShareRL/Wide-AMP-v2": {"connector": "wide"}, "ShareRL/TwinKey-AMP-v2": {"connector": "twin_key"},
+        "ShareRL/Wide-6DoF-v2": {"connector": "wide"}, "ShareRL/TwinKey-6DoF-v2": {"connector": "twin_key"},
     }
     assert {row.id: row.kwargs for row in TABLE if row.is_newest} == expected
+    v1 = {"ft_bandwidth_hz": None, "force_speed_limit": None, "bounded_velocity_lead": False,
+          "level_on_approach": False, "paper_cycle_time": False}
+    assert {row.id: row.kwargs for row in TABLE if row.version.number == 1}["ShareRL/Wide-AMP-v1"] == {
+        "connector": "wide", **v1}
 
 
 @pytest.mark.parametrize(
     ("args", "kwargs", "expected"),
     [
-        (("handd", "AMP"), {}, "ShareRL/HanDD-AMP-v1"),
-        (("wide", "6DoF"), {}, "ShareRL/Wide-6DoF-v1"),
+        (("handd", "AMP"), {}, "ShareRL/HanDD-AMP-v2"),
+        (("wide", "6DoF"), {}, "ShareRL/Wide-6DoF-v2"),
         (("twin_key", "AMP"), {"version": 0}, "ShareRL/TwinKey-AMP-v0"),
-        (("handd", "AMP"), {"vision": False}, "ShareRL/HanDD-AMP-NoVision-v1"),
+        (("handd", "AMP"), {"version": 1}, "ShareRL/HanDD-AMP-v1"),
+        (("handd", "AMP"), {"vision": False}, "ShareRL/HanDD-AMP-NoVision-v2"),
     ],
 )
 def test_env_id_builds_registered_ids(args, kwargs, expected) -> None:
@@ -59,7 +64,7 @@ def test_env_id_builds_registered_ids(args, kwargs, expected) -> None:
     [
         (("hanq", "AMP"), {}, "unknown connector 'hanq'; valid"),
         (("handd", "7DoF"), {}, "unknown structure '7DoF'; valid"),
-        (("handd", "AMP"), {"version": 7}, r"unknown version 7; valid: \[0, 1\]"),
+        (("handd", "AMP"), {"version": 7}, r"unknown version 7; valid: \[0, 1, 2\]"),
         (("wide", "AMP"), {"vision": False}, "pass vision=False to gymnasium.make"),
     ],
 )
@@ -74,16 +79,22 @@ def test_the_version_note_states_the_tolerance_the_sim_uses() -> None:
     assert f"within {SEATED_LATERAL_TOLERANCE * 1e3:g} mm of the slot axis" in VERSIONS[1].changes
 
 
+V1_SETTINGS = dict(VERSIONS[1].kwargs)
+
+
 def test_outdated_version_is_found_from_the_settings() -> None:
-    assert outdated_version({"require_in_slot": False}) is VERSIONS[0]
+    assert outdated_version({"require_in_slot": False, **V1_SETTINGS}) is VERSIONS[0]
+    assert outdated_version({"require_in_slot": True, **V1_SETTINGS}) is VERSIONS[1]
     assert outdated_version({"require_in_slot": True}) is None
+    # a partial match is a custom configuration, not an old version
+    assert outdated_version({"require_in_slot": True, **V1_SETTINGS, "paper_cycle_time": True}) is None
 
 
-def test_the_v0_option_on_a_v1_id_warns_too() -> None:
-    with pytest.warns(OutdatedEnvWarning, match="behaves as ShareRL/Wide-AMP-v0 .*newest version is ShareRL/Wide-AMP-v1"):
-        gym.make("ShareRL/Wide-AMP-v1", require_in_slot=False).close()
+def test_the_v0_options_on_a_newest_id_warn_too() -> None:
+    with pytest.warns(OutdatedEnvWarning, match="behaves as ShareRL/Wide-AMP-v0 .*newest version is ShareRL/Wide-AMP-v2"):
+        gym.make("ShareRL/Wide-AMP-v2", require_in_slot=False, **V1_SETTINGS).close()
 
 
 def test_an_unknown_env_class_gets_a_generic_warning() -> None:
-    with pytest.warns(OutdatedEnvWarning, match=r"ShareRL/\*-v0 .*newest version is ShareRL/\*-v1"):
-        warn_if_outdated(object, "handd", True, {"require_in_slot": False})
+    with pytest.warns(OutdatedEnvWarning, match=r"ShareRL/\*-v0 .*newest version is ShareRL/\*-v2"):
+        warn_if_outdated(object, "handd", True, {"require_in_slot": False, **V1_SETTINGS})

@@ -2,7 +2,8 @@
 
 Cycle time follows the paper: from the start of the rollout (approach included) until success, or
 the timeout for a failed rollout, also one that ended early (``cycle_time_s``);
-``cycle_time_success_s`` averages successes only.
+``cycle_time_success_s`` averages successes only; ``full_cycle_time_s`` averages the whole rollouts (what runs
+after the success condition, e.g. the snap-in, included).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trac
     :param record_trace: also return per-episode outcomes and the first rollout's per-step TCP pose and
         max |wrench|.
     """
-    successes, cycles, trace = [], [], []
+    successes, cycles, full_cycles, trace = [], [], [], []
     for k in range(episodes):
         obs, info = env.reset(seed=eval_seed(seed, k))
         u = env.unwrapped
@@ -52,9 +53,11 @@ def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trac
                               "active_limits": [round(float(w), 3) for w in info["active_limits"]]})
         successes.append(bool(info["is_success"]))
         cycles.append(float(info["cycle_time"]) if info["is_success"] else max(timeout, float(info["cycle_time"])))
+        full_cycles.append(float(info.get("full_cycle_time", info["cycle_time"])))
     s, c = np.array(successes), np.array(cycles)
     result = {"success_rate": float(s.mean()), "cycle_time_s": float(c.mean()),
-              "cycle_time_success_s": float(c[s].mean()) if s.any() else None, "episodes": int(episodes)}
+              "cycle_time_success_s": float(c[s].mean()) if s.any() else None,
+              "full_cycle_time_s": float(np.mean(full_cycles)), "episodes": int(episodes)}
     if record_trace:
         result.update(trace=trace, episode_success=successes, episode_cycle_time_s=cycles)
     return result

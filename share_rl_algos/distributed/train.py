@@ -24,9 +24,10 @@ from share_rl_algos.common.callbacks import TaskMetricsCallback
 from share_rl_algos.common.demos import demo_root_for, load_scripted_demos
 from share_rl_algos.distributed.trainer import DistributedTrainer
 from share_rl_algos.rlpd.rlpd import RLPD
+from share_rl_envs.registration import env_id
 
 BASELINE = "SHaRe-RL"
-ENV_ID = "ShareRL/HanDD-AMP-v1"
+ENV_ID = env_id("handd", "AMP")
 
 
 class Progress(BaseCallback):

@@ -264,6 +264,38 @@ def impedance_wrench(
     )
 
 
+def speed_limited_force(
+    command: HybridCommand, speed_limit: Sequence[float]
+) -> tuple[HybridCommand, np.ndarray, np.ndarray]:
+    """Turn FORCE axes into force-bounded motion at a speed limit, as a UR force mode does.
+
+    A FORCE axis with setpoint ``f`` becomes a VELOCITY axis with setpoint ``sign(f) * speed_limit_i``
+    whose wrench is bounded by ``|f|`` on the side it pushes to (the other side, braking, is left to
+    the limiter): in free space the axis moves at the speed limit, in contact the velocity law
+    saturates and pushes with exactly ``f``. A pure force
+    law (``f - kd_force * v``) instead accelerates the wrist until damping balances ``f`` (30 N at
+    250 N s/m: 120 mm/s), and the impact at that speed is what a stiff housing answers with 140 N.
+
+    :param command: hybrid command; axes in other modes pass unchanged.
+    :param speed_limit: free-space speed per axis (m/s, rad/s), shape ``(6,)``, ``>= 0``.
+    :returns: ``(converted command, lower, upper)``: per-axis wrench bounds to apply to the law's
+        output (``-inf``/``inf`` on unbounded sides). A zero force setpoint gives bounds ``[0, 0]``:
+        the axis is free.
+    """
+    limit = _vector(speed_limit, "speed_limit", 6)
+    if np.any(limit < 0):
+        raise ValueError(f"speed_limit must be >= 0, got {limit}")
+    modes = command.mode_array
+    force = modes == AxisMode.FORCE
+    f = np.asarray(command.setpoint, dtype=float)
+    lower = np.where(force & (f <= 0), f, -np.inf)
+    upper = np.where(force & (f >= 0), f, np.inf)
+    setpoint = np.where(force, np.sign(f) * limit, f)
+    new_modes = tuple(AxisMode.VELOCITY if m == AxisMode.FORCE else AxisMode(m) for m in modes)
+    converted = HybridCommand(new_modes, setpoint, command.target_quat)
+    return converted, lower, upper
+
+
 class VelocityReference:
     """Integrated virtual target of the VELOCITY axes (see the module docstring).
 

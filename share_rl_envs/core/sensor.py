@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["FTSensorModel", "FTSensorNoise"]
+__all__ = ["FTLowPass", "FTSensorModel", "FTSensorNoise"]
 
 _STD_FIELDS = ("force_std", "torque_std", "force_bias_std", "torque_bias_std")
 
@@ -111,3 +111,53 @@ class FTSensorModel:
         if not self.noise.enabled:
             return reading.copy()
         return reading + self._bias + self._rng.normal(0.0, self.noise.noise_std)
+
+
+class FTLowPass:
+    """The sensor's bandwidth: an exact first-order low-pass over blocks of uniformly spaced samples.
+
+    ``y_k = a * y_{k-1} + (1 - a) * x_k`` with ``a = exp(-2 pi f_c dt)``, evaluated for a block of up
+    to ``max_block`` samples at once as ``y = L @ x + decay * y_prev`` (``L`` lower-triangular), so a
+    control loop that reads the sensor every few physics steps pays one small matrix product.
+
+    :param cutoff_hz: -3 dB frequency ``f_c``, Hz (> 0); ``None`` passes samples through unchanged.
+    :param dt: sample period, s (> 0).
+    :param max_block: largest block :meth:`filter` accepts.
+    :raises ValueError: for a non-positive cutoff, period or block size.
+    """
+
+    def __init__(self, cutoff_hz: float | None, dt: float, max_block: int) -> None:
+        if cutoff_hz is not None and not (math.isfinite(cutoff_hz) and cutoff_hz > 0):
+            raise ValueError(f"cutoff_hz must be > 0 or None (no filter), got {cutoff_hz!r}")
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be > 0, got {dt!r}")
+        if int(max_block) < 1:
+            raise ValueError(f"max_block must be >= 1, got {max_block!r}")
+        self.cutoff_hz, self.dt, self.max_block = cutoff_hz, float(dt), int(max_block)
+        self.a = 0.0 if cutoff_hz is None else math.exp(-2.0 * math.pi * cutoff_hz * dt)
+        k = np.arange(self.max_block)
+        lag = k[:, None] - k[None, :]
+        self._gain = np.where(lag >= 0, (1.0 - self.a) * self.a ** np.maximum(lag, 0), 0.0)
+        self._decay = self.a ** (k + 1.0)
+        self._y = np.zeros(6)
+
+    @property
+    def value(self) -> np.ndarray:
+        """The latest output (a copy)."""
+        return self._y.copy()
+
+    def reset(self, value: ArrayLike) -> None:
+        """Start from ``value`` (a sensor at rest reads its input)."""
+        self._y = np.array(value, dtype=float)
+
+    def filter(self, samples: np.ndarray) -> np.ndarray:
+        """Filter a block of samples, oldest first, shape ``(n, d)`` with ``1 <= n <= max_block``; return ``(n, d)``."""
+        n = len(samples)
+        if not 1 <= n <= self.max_block:
+            raise ValueError(f"a block has 1 to {self.max_block} samples, got {n}")
+        if self.cutoff_hz is None:
+            out = np.array(samples, dtype=float)
+        else:
+            out = self._gain[:n, :n] @ samples + self._decay[:n, None] * self._y
+        self._y = out[-1].copy()
+        return out

@@ -17,7 +17,7 @@ Everything is written into a hidden staging folder under ``--out`` and renamed i
 end (the dataset folder last), so a failure or Ctrl-C leaves no partial output. An existing
 output is never replaced without ``--overwrite``.
 
-    python -m share_rl_envs.hil.generate --out data/ [--env ShareRL/HanDD-AMP-v1] [--demos 20] [--overwrite]
+    python -m share_rl_envs.hil.generate --out data/ [--env ShareRL/HanDD-AMP-v2] [--demos 20] [--overwrite]
 """
 
 from __future__ import annotations
@@ -37,12 +37,15 @@ from share_rl_envs.hil.datasets import (Episode, minari_hint, move_dataset, reco
                                         write_dataset)
 from share_rl_envs.hil.intervention import InterventionWrapper
 from share_rl_envs.hil.operators import ScriptedOperator
+from share_rl_envs.registration import env_id as registered_id
 
 
 #: Positives (and as many negatives) for the success classifier when ``examples`` is not given: the paper's 20.
 DEFAULT_EXAMPLES = 20
 #: File names written beside the dataset under ``--out``.
 EXAMPLES_FILE, SUMMARY_FILE = "classifier_examples.npz", "summary.json"
+#: The env demonstrated by default: the newest HanDD-AMP id.
+DEFAULT_ENV_ID = registered_id("handd", "AMP")
 
 
 def dataset_id_for(env_id: str, name: str = "demos", version: int = 0) -> str:
@@ -102,12 +105,12 @@ def classifier_examples(demos: list[Episode], n: int, seed: int = 0) -> dict:
     return data
 
 
-def generate(out: str | Path, env_id: str = "ShareRL/HanDD-AMP-v1", demos: int = 20, examples: int | None = None,
+def generate(out: str | Path, env_id: str | None = None, demos: int = 20, examples: int | None = None,
              seed: int = 0, env_kwargs: dict | None = None, overwrite: bool = False) -> dict:
     """Generate the demos, classifier examples and summary under ``out`` atomically; returns the summary.
 
     :param out: output root (the Minari datasets root of the demos).
-    :param env_id: the env to demonstrate.
+    :param env_id: the env to demonstrate (default: the newest HanDD-AMP id).
     :param demos: successful demos to record (>= 1).
     :param examples: classifier positives (and as many negatives); ``None`` = ``min(20, demos)``.
     :param seed: first reset seed (failed attempts move on to the next) and the negatives' draw.
@@ -121,6 +124,7 @@ def generate(out: str | Path, env_id: str = "ShareRL/HanDD-AMP-v1", demos: int =
     """
     demos, examples = check_counts(demos, examples)
     out = Path(out).resolve()
+    env_id = env_id or DEFAULT_ENV_ID
     dataset_id = dataset_id_for(env_id)
     targets = [out / dataset_id, out / EXAMPLES_FILE, out / SUMMARY_FILE]
     exists = ("{} already exists; pass --overwrite (overwrite=True) to replace it and the examples beside it, "
@@ -189,7 +193,7 @@ def main(argv: list[str] | None = None) -> None:
                "or, without the variable: share_rl_envs.hil.datasets.load_dataset(id, root) /\n"
                "share_rl_algos.common.demos.load_demonstrations(model, id, root, env).")
     parser.add_argument("--out", type=Path, default=Path("data"), help="output root (default: data)")
-    parser.add_argument("--env", default="ShareRL/HanDD-AMP-v1")
+    parser.add_argument("--env", default=DEFAULT_ENV_ID)
     parser.add_argument("--demos", type=positive_int_argument, default=20, help="successful demos to record (default: 20)")
     parser.add_argument("--examples", type=positive_int_argument, default=None,
                         help=f"classifier positives (and as many negatives), at most --demos "

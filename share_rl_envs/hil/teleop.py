@@ -12,7 +12,7 @@ pygame (``pip install "pygame>=2.5"``; nothing else in the package imports it) a
 display backend: leave ``MUJOCO_GL`` unset (or ``glfw``), as ``MUJOCO_GL=egl`` cannot share a
 process with an X11 window.
 
-    python -m share_rl_envs.hil.teleop --env ShareRL/HanDD-AMP-v1 --device keyboard --record data/ --episodes 5
+    python -m share_rl_envs.hil.teleop --env ShareRL/HanDD-AMP-v2 --device keyboard --record data/ --episodes 5
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from share_rl_envs.core.validation import positive_int_argument
+from share_rl_envs.registration import env_id
 from share_rl_envs.viewer import NO_DISPLAY, DisplayError, FrameWindow, has_display  # noqa: F401
 
 #: The window's title (tests and window managers find it by this name).
@@ -45,6 +46,9 @@ class TeleopWindow(FrameWindow):
         except DisplayError as error:
             raise SystemExit(str(error)) from error
 
+
+#: The env teleoperated by default: the newest HanDD-AMP id.
+DEFAULT_ENV_ID = env_id("handd", "AMP")
 
 def _frame(env, obs, view: str) -> np.ndarray:
     if view == "wrist":
@@ -125,7 +129,7 @@ def main(argv: list[str] | None = None) -> None:
                                      epilog="Without a display: xvfb-run python -m share_rl_envs.hil.teleop ... "
                                             "Recorded datasets open with Minari via MINARI_DATASETS_PATH=<--record> "
                                             "minari show <dataset id>.")
-    parser.add_argument("--env", default="ShareRL/HanDD-AMP-v1")
+    parser.add_argument("--env", default=DEFAULT_ENV_ID)
     parser.add_argument("--device", choices=("keyboard", "spacemouse"), default="keyboard")
     parser.add_argument("--episodes", type=positive_int_argument, default=5)
     parser.add_argument("--record", type=Path, default=None, help="write a Minari dataset under this folder")

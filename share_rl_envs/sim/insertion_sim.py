@@ -28,7 +28,21 @@ same control law (``share_rl_envs.core.controller``):
 F/T sensing: a MuJoCo force/torque sensor between wrist and plug, tared for the
 plug's weight, expressed in the task frame about the TCP, as the reaction the
 environment exerts on the tool (pushing down on a surface reads ``+z``), plus
-the optional noise model of ``share_rl_envs.core.sensor``.
+the optional noise model of ``share_rl_envs.core.sensor``. As a UR3e delivers it
+(``SimConfig.ft_bandwidth_hz``): sampled at every physics step (500 Hz, the rate
+at which the robot's RTDE interface streams the wrist wrench; MuJoCo's sensor
+history records the samples) through a first-order low-pass of the sensor's
+bandwidth; the limiter and the observation read the latest filtered sample.
+UR publishes no bandwidth for the built-in sensor, so ``DEFAULT_FT_BANDWIDTH_HZ``
+is an assumption, stated: a 200 Hz front end passes everything a 10 Hz policy or
+a 100 Hz limiter can use and does not hide impacts of a few ms.
+``ft_bandwidth_hz=None`` restores the ``ShareRL/*-v1`` reading: the instantaneous
+wrench, sampled only at the limiter ticks (100 Hz).
+
+FORCE axes (``SimConfig.force_speed_limit``) move at a speed limit in free space
+and push with their setpoint in contact, as a UR force mode does
+(:func:`~share_rl_envs.core.controller.speed_limited_force`); ``None`` restores
+v1's pure force law, whose free-space speed is ``f / kd_force`` (120 mm/s at 30 N).
 """
 
 from __future__ import annotations
@@ -48,6 +62,7 @@ from share_rl_envs.core.controller import (
     RobotState,
     TaskFrameController,
     VelocityReference,
+    speed_limited_force,
 )
 from share_rl_envs.core.limiters import (
     CONTACT_WRENCH,
@@ -58,7 +73,7 @@ from share_rl_envs.core.limiters import (
     WrenchLimiter,
     make_limiter,
 )
-from share_rl_envs.core.sensor import FTSensorModel, FTSensorNoise
+from share_rl_envs.core.sensor import FTLowPass, FTSensorModel, FTSensorNoise
 from share_rl_envs.sim.scene import FT_SITE, TCP_SITE, SceneConfig, build_model, mujoco
 
 BACKENDS = ("actuator", "python")
@@ -77,6 +92,11 @@ SEATED_TOLERANCE = 0.5e-3
 #: Inside the slot the walls hold it within the clearance (<= 0.4 mm); a plug pushed down *beside*
 #: the housing, where nothing stops it and no latch is touched, is far outside.
 SEATED_LATERAL_TOLERANCE = 1.0e-3
+#: F/T front-end bandwidth, Hz (first-order; an assumption, see the module docstring).
+DEFAULT_FT_BANDWIDTH_HZ = 200.0
+#: Free-space speed of FORCE axes (m/s on x, y, z; rad/s on a, b, c). 10 mm/s is MP1's approach
+#: speed: a force push meets the housing no faster than the paper's own approach does.
+DEFAULT_FORCE_SPEED_LIMIT = (0.01,) * 3 + (0.2,) * 3
 #: Speeds beyond these are treated as a physics blow-up (m/s, rad/s).
 UNSTABLE_SPEED = (5.0, 50.0)
 
@@ -99,6 +119,14 @@ class SimConfig:
     :param require_in_slot: seated (and so latched, the success) also needs the plug centre within
         ``SEATED_LATERAL_TOLERANCE`` of the slot axis. ``False`` restores the ``ShareRL/*-v0`` check
         (depth and relaxed latches only), which also counts a plug pushed down beside the housing.
+    :param ft_bandwidth_hz: F/T reading sampled at every physics step through a first-order low-pass
+        of this bandwidth (Hz); ``None`` = v1's instantaneous reading at the limiter ticks.
+    :param force_speed_limit: free-space speed of FORCE axes, 6 values (m/s, rad/s); ``None`` = v1's
+        pure force law.
+    :param bounded_velocity_lead: the virtual target of a VELOCITY axis leads the pose by at most the
+        contact limit's force over the stiffness (``CONTACT_WRENCH / kp``: 2 mm, 0.025 rad), so a
+        blocked axis pushes with at most the contact force and a reversed command acts at once;
+        ``False`` = v1's lead of the active limit over the stiffness (12 mm in free space).
     """
 
     scene: SceneConfig = field(default_factory=SceneConfig)
@@ -113,6 +141,9 @@ class SimConfig:
     pose_lower: tuple = DEFAULT_POSE_LOWER
     pose_upper: tuple = DEFAULT_POSE_UPPER
     require_in_slot: bool = True
+    ft_bandwidth_hz: float | None = DEFAULT_FT_BANDWIDTH_HZ
+    force_speed_limit: tuple | None = DEFAULT_FORCE_SPEED_LIMIT
+    bounded_velocity_lead: bool = True
 
     def __post_init__(self) -> None:
         dt = self.scene.timestep
@@ -138,6 +169,15 @@ class SimConfig:
             raise ValueError(f"pose_lower {self.pose_lower} and pose_upper {self.pose_upper} must be 6 values, lower < upper")
         if not isinstance(self.require_in_slot, (bool, np.bool_)):
             raise ValueError(f"require_in_slot must be True or False (False = the v0 success check), got {self.require_in_slot!r}")
+        if self.ft_bandwidth_hz is not None and not (np.isfinite(self.ft_bandwidth_hz) and self.ft_bandwidth_hz > 0):
+            raise ValueError(f"ft_bandwidth_hz must be > 0 Hz or None (v1's tick-sampled reading), got {self.ft_bandwidth_hz!r}")
+        if self.force_speed_limit is not None:
+            limit = np.asarray(self.force_speed_limit, dtype=float)
+            if limit.shape != (6,) or not np.all(np.isfinite(limit)) or np.any(limit <= 0):
+                raise ValueError(f"force_speed_limit must be 6 speeds > 0 (m/s, rad/s) or None (v1's pure force law), "
+                                 f"got {self.force_speed_limit!r}")
+        if not isinstance(self.bounded_velocity_lead, (bool, np.bool_)):
+            raise ValueError(f"bounded_velocity_lead must be True or False, got {self.bounded_velocity_lead!r}")
 
     @property
     def substeps(self) -> int:
@@ -152,13 +192,16 @@ class SimConfig:
 class StepStats:
     """What happened during one control step (for ``info`` dicts and benchmarks).
 
-    :param max_abs_wrench: per-axis max |measured wrench| over the limiter ticks.
+    :param max_abs_wrench: per-axis max |F/T reading|: over every 500 Hz sample of the filtered,
+        noise-free reading (``SimConfig.ft_bandwidth_hz`` set), else over the limiter ticks.
     :param max_abs_applied: per-axis max |wrench applied by the controller|.
     :param min_limits: per-axis smallest active bound (upper magnitude) over the ticks.
     :param max_penetration: deepest contact penetration seen at the limiter ticks, m.
     :param max_limit_excess: per-axis max of ``|applied| - active limit`` over the ticks
         (<= 0 when the limit held; the force-safety property).
     :param unstable: the physics blew up (NaN/huge velocities); the state was not advanced further.
+    :param max_abs_contact: per-axis max |instantaneous contact wrench| over every physics step (noise-free,
+        unfiltered) where the F/T stream is modelled, else equal to ``max_abs_wrench``.
     """
 
     max_abs_wrench: np.ndarray
@@ -167,6 +210,23 @@ class StepStats:
     max_penetration: float = 0.0
     max_limit_excess: np.ndarray = field(default_factory=lambda: np.full(6, -np.inf))
     unstable: bool = False
+    max_abs_contact: np.ndarray | None = None
+
+
+@dataclass
+class FTTrace:
+    """Every F/T sample of one control step (``SimConfig.ft_bandwidth_hz`` set), oldest first.
+
+    :param contact: instantaneous contact wrench per physics step (noise-free, unfiltered), ``(n, 6)``.
+    :param reading: the sensor's filtered reading (noise-free), ``(n, 6)``.
+    :param limits: the wrench limit in force while the sample was taken, ``(n, 6)``.
+    :param dt: sample period, s.
+    """
+
+    contact: np.ndarray
+    reading: np.ndarray
+    limits: np.ndarray
+    dt: float
 
 
 def _make_limiter(cfg: SimConfig, name: str | None = None, kwargs: dict | None = None) -> WrenchLimiter:
@@ -199,7 +259,8 @@ class InsertionSim:
 
     def __init__(self, config: SimConfig | None = None, seed: int | None = None) -> None:
         self.config = cfg = config or SimConfig()
-        self.model = build_model(cfg.scene)
+        streamed = cfg.ft_bandwidth_hz is not None
+        self.model = build_model(cfg.scene, ft_history=cfg.tick_substeps if streamed else 0)
         self.data = mujoco.MjData(self.model)
         self.connector = cfg.scene.spec
         self.controller = TaskFrameController(cfg.gains, cfg.pose_lower, cfg.pose_upper)
@@ -220,6 +281,13 @@ class InsertionSim:
         self._latch_protrusion = np.array([latch.protrusion for latch in self.connector.latches])
         self._force_adr = int(m.sensor_adr[m.sensor("ft_force").id])
         self._torque_adr = int(m.sensor_adr[m.sensor("ft_torque").id])
+        # The 500 Hz F/T stream: MuJoCo records every physics step's sample in MjData.history.
+        self._ft_filter = FTLowPass(cfg.ft_bandwidth_hz, cfg.scene.timestep, cfg.tick_substeps) if streamed else None
+        self._ft_history = (int(m.sensor_historyadr[m.sensor("ft_force").id]),
+                            int(m.sensor_historyadr[m.sensor("ft_torque").id]), cfg.tick_substeps)
+        self._ft_unread = 0
+        self._ft_blocks: list = []
+        self.last_ft_trace: FTTrace | None = None
         # TCP offset from the wrist origin (wrist frame) and plug COM relative to the F/T site (plug frame).
         self._tcp_offset = m.site_pos[self._tcp_site].copy()
         self._ft_pos_in_plug = m.site_pos[self._ft_site].copy()
@@ -267,6 +335,11 @@ class InsertionSim:
         # episode's law and force ranges, which live in the model, not in the data.
         self._set_raw_force_mode()
         mujoco.mj_forward(m, d)
+        if self._ft_filter is not None:
+            self._ft_filter.reset(self.contact_wrench())  # a sensor at rest reads its input
+        self._ft_unread = 0
+        self._ft_blocks = []
+        self.last_ft_trace = None
         self.limiter.reset()
         self.lag.reset(np.zeros(6))
         self.velocity_reference.reset()
@@ -288,6 +361,8 @@ class InsertionSim:
             "sensor": copy.deepcopy(self.sensor),
             "time_steps": self.time_steps,
             "last_limits": self._last_limits.copy(),
+            "ft_filter": copy.deepcopy(self._ft_filter),
+            "ft_unread": self._ft_unread,
         }
 
     def restore(self, snapshot: dict) -> None:
@@ -301,6 +376,9 @@ class InsertionSim:
         self.sensor = copy.deepcopy(snapshot["sensor"])
         self.time_steps = snapshot["time_steps"]
         self._last_limits = snapshot["last_limits"].copy()
+        self._ft_filter = copy.deepcopy(snapshot["ft_filter"])
+        self._ft_unread = snapshot["ft_unread"]
+        self._ft_blocks = []
 
     # ------------------------------------------------------------------ measurements
 
@@ -359,8 +437,58 @@ class InsertionSim:
         return np.array(self._contact_wrench_list())
 
     def measured_wrench(self) -> np.ndarray:
-        """F/T reading as the controller sees it (with the configured noise)."""
-        return self.sensor.add_noise(self.contact_wrench())
+        """F/T reading as the controller sees it: the latest (filtered) sample, with the configured noise."""
+        if self._ft_filter is None:
+            return self.sensor.add_noise(self.contact_wrench())
+        return self.sensor.add_noise(self._ft_filter.value)
+
+    def _read_ft_stream(self, limits) -> None:
+        """Pass the F/T samples recorded since the last read through the sensor's low-pass.
+
+        The samples come from MuJoCo's sensor history (one per physics step, in the sensor frame) and
+        are turned into the task frame with the current plug orientation: over one limiter tick (10 ms)
+        it turns by at most 0.0075 rad at AMP2's top yaw rate, a < 1 % error.
+
+        :param limits: the wrench limits in force while the samples were taken (kept for the trace).
+        """
+        n = self._ft_unread
+        if n == 0 or self._ft_filter is None:
+            return
+        h, d = self.data.history, self.data
+        force_adr, torque_adr, size = self._ft_history
+        cursor = int(h[force_adr + 1])  # slot of the newest sample (both sensors step together)
+        rows = np.arange(cursor - n + 1, cursor + 1) % size
+        sensor_force = h[force_adr + 2 + size: force_adr + 2 + 4 * size].reshape(size, 3)[rows]
+        sensor_torque = h[torque_adr + 2 + size: torque_adr + 2 + 4 * size].reshape(size, 3)[rows]
+        # contact = A [s_f; s_t] + b: f = R (w - s_f), t = R (c x w - s_t) + l x f (see _contact_wrench_list;
+        # w = the plug's weight in the sensor frame, c = its COM, l = the F/T site seen from the TCP).
+        rot = d.site_xmat[self._ft_site].reshape(3, 3)
+        w0, w1, w2 = weight = self._plug_weight * rot[2]
+        c0, c1, c2 = self._plug_com_from_ft_list
+        p0, p1, p2 = d.site_xpos[self._ft_site].tolist()
+        q0, q1, q2 = d.site_xpos[self._tcp_site].tolist()
+        l0, l1, l2 = p0 - q0, p1 - q1, p2 - q2
+        lever_rot = np.array([[0.0, -l2, l1], [l2, 0.0, -l0], [-l1, l0, 0.0]]) @ rot
+        offset = np.empty(6)
+        offset[:3] = rot @ weight
+        offset[3:] = rot @ np.array([c1 * w2 - c2 * w1, c2 * w0 - c0 * w2, c0 * w1 - c1 * w0]) + lever_rot @ weight
+        contact = offset - sensor_force @ np.hstack([rot.T, lever_rot.T]) - sensor_torque @ np.hstack([np.zeros((3, 3)), rot.T])
+        reading = self._ft_filter.filter(contact)
+        self._ft_blocks.append((contact, reading, list(limits)))
+        self._ft_unread = 0
+
+    def _close_ft_trace(self) -> FTTrace | None:
+        """Collect the step's F/T samples into :attr:`last_ft_trace` (``None`` without the stream)."""
+        if self._ft_filter is None:
+            return None
+        self._read_ft_stream(self._last_limits)
+        contacts, readings, limits = zip(*self._ft_blocks)
+        counts = [len(block) for block in contacts]
+        contact, reading = np.concatenate(contacts), np.concatenate(readings)
+        limits = np.repeat(np.array(limits, dtype=float), counts, axis=0)
+        self._ft_blocks = []
+        self.last_ft_trace = FTTrace(contact, reading, limits, self.config.scene.timestep)
+        return self.last_ft_trace
 
     def robot_state(self, wrench: np.ndarray | None = None) -> RobotState:
         """State object for the pure controller (pose, twist, measured wrench)."""
@@ -483,13 +611,41 @@ class InsertionSim:
         """
         if not isinstance(command, HybridCommand):
             raise TypeError(f"command must be a HybridCommand, got {type(command).__name__}")
-        stats = self._step_actuator(command) if self.config.backend == "actuator" else self._step_python(command)
+        command, bounds, lead_force = self._shape_command(command)
+        if self.config.backend == "actuator":
+            stats = self._step_actuator(command, bounds, lead_force)
+        else:
+            stats = self._step_python(command, bounds, lead_force)
+        trace = self._close_ft_trace()
+        if trace is None:
+            stats.max_abs_contact = stats.max_abs_wrench
+        else:
+            stats.max_abs_wrench = np.abs(trace.reading).max(axis=0)
+            stats.max_abs_contact = np.abs(trace.contact).max(axis=0)
         # mj_step leaves positions/velocities one integration ahead of the derived quantities
         # (site poses, sensors, contacts); one forward pass makes every reading describe the new state.
         mujoco.mj_forward(self.model, self.data)
         stats.unstable = self.is_unstable()
         self.time_steps += 1
         return stats
+
+    def _shape_command(self, command: HybridCommand) -> tuple[HybridCommand, tuple | None, list[float]]:
+        """The command the loop runs, its wrench bounds and the force each axis's velocity target may lead by.
+
+        FORCE axes become speed-limited force pushes (``SimConfig.force_speed_limit``); their target
+        leads by at most their force. Other VELOCITY axes lead by at most the contact limit
+        (``SimConfig.bounded_velocity_lead``), else by whatever the limiter allows (v1).
+        """
+        cfg = self.config
+        contact = CONTACT_WRENCH if cfg.bounded_velocity_lead else (np.inf,) * 6
+        lead = [contact[i] if m == AxisMode.VELOCITY else np.inf for i, m in enumerate(command.modes)]
+        if cfg.force_speed_limit is None or AxisMode.FORCE not in command.modes:
+            return command, None, lead
+        force_axes = [i for i, m in enumerate(command.modes) if m == AxisMode.FORCE]
+        converted, lower, upper = speed_limited_force(command, cfg.force_speed_limit)
+        for i in force_axes:
+            lead[i] = abs(float(command.setpoint[i]))
+        return converted, (lower.tolist(), upper.tolist()), lead
 
     def _target_quat(self, command: HybridCommand, current_rv: np.ndarray) -> np.ndarray:
         if command.target_quat is not None:
@@ -500,7 +656,7 @@ class InsertionSim:
         mujoco.mju_axisAngle2Quat(quat, rv / (angle or 1.0), angle)
         return quat
 
-    def _step_actuator(self, command: HybridCommand) -> StepStats:
+    def _step_actuator(self, command: HybridCommand, bounds: tuple | None, lead_force: list[float]) -> StepStats:
         # Hot loop (10 ticks per control step at 100 Hz): Python scalars and lists, no validation,
         # numpy only at the MuJoCo boundary; statistics are reduced once per control step.
         m, d, cfg = self.model, self.data, self.config
@@ -521,6 +677,7 @@ class InsertionSim:
         vref = self.velocity_reference
         update_limits = self.limiter.update
         noisy = self.sensor.noise.enabled
+        streamed = self._ft_filter is not None
         extra_steps = cfg.tick_substeps - 1
         lower, upper = self._lower.tolist(), self._upper.tolist()
         wrist_quat = d.xquat[self._wrist_body]
@@ -546,24 +703,37 @@ class InsertionSim:
                 for i in pos_axes:
                     ctrl[i] = length[i] + min(max(ctrl[i] - length[i], -e_max[i]), e_max[i])
             if vel_axes or vref.active:
-                ref = vref.update(length, modes, setpoint, tick_dt, [limits[i] / kp[i] for i in range(6)])
+                ref = vref.update(length, modes, setpoint, tick_dt,
+                                  [min(limits[i], lead_force[i]) / kp[i] for i in range(6)])
                 for i in vel_axes:
                     ctrl[i] = ref[i] - vel_mid_offset[i]
-            wrench = self._contact_wrench_list()
-            if noisy:
-                wrench = self.sensor.add_noise(np.array(wrench)).tolist()
+            if streamed:
+                self._read_ft_stream(limits)
+                wrench = self._ft_filter.value
+                wrench = (self.sensor.add_noise(wrench) if noisy else wrench).tolist()
+            else:
+                wrench = self._contact_wrench_list()
+                if noisy:
+                    wrench = self.sensor.add_noise(np.array(wrench)).tolist()
             raw = [g * c + p0 + p1 * q + p2 * v for g, c, p0, p1, q, p2, v in zip(gain, ctrl, b0, b1, length, b2, velocity)]
+            if bounds is not None:  # speed-limited force axes push with at most their setpoint
+                raw = [min(max(r, lo), hi) for r, lo, hi in zip(raw, *bounds)]
             limits = update_limits(wrench, raw)
             # Pose bounds: the side that pushes further out of bounds is closed. forcerange is (nu, 2) row-major.
             span = []
             for q, lo, hi, lim in zip(length, lower, upper, limits):
                 span.append(0.0 if q < lo else -lim)
                 span.append(0.0 if q > hi else lim)
+            if bounds is not None:
+                for i, (lo, hi) in enumerate(zip(*bounds)):
+                    span[2 * i] = max(span[2 * i], lo)
+                    span[2 * i + 1] = min(span[2 * i + 1], hi)
             forcerange[:] = span
             d.ctrl[:] = ctrl
             mujoco.mj_step2(m, d)
             if extra_steps:
                 mujoco.mj_step(m, d, extra_steps)
+            self._ft_unread += cfg.tick_substeps
             history.append(wrench + d.actuator_force.tolist() + limits)
             if d.ncon:
                 penetration = max(penetration, -float(d.contact.dist[: d.ncon].min()))
@@ -574,7 +744,7 @@ class InsertionSim:
         excess = (magnitudes[:, 6:] - table[:, 12:]).max(axis=0)
         return StepStats(peaks[:6], peaks[6:], table[:, 12:].min(axis=0), penetration, excess)
 
-    def _step_python(self, command: HybridCommand) -> StepStats:
+    def _step_python(self, command: HybridCommand, bounds: tuple | None, lead_force: list[float]) -> StepStats:
         m, d, cfg = self.model, self.data, self.config
         self._set_raw_force_mode()
         e_max = self.limiter.max_error if isinstance(self.limiter, ReferenceErrorLimiter) else None
@@ -585,13 +755,17 @@ class InsertionSim:
         penetration = 0.0
         excess = np.full(6, -np.inf)
         limits = self._last_limits
+        lead_force = np.asarray(lead_force)
         for i in range(cfg.substeps):
             mujoco.mj_step1(m, d)
+            self._read_ft_stream(limits)
             state = self.robot_state()
             ref = self.velocity_reference.update(
-                state.pose6, mode, setpoint, cfg.scene.timestep, limits / self._kp_safe
+                state.pose6, mode, setpoint, cfg.scene.timestep, np.minimum(limits, lead_force) / self._kp_safe
             )
             raw = self.controller.compute(state, command, error_clip=e_max, velocity_reference=ref)
+            if bounds is not None:
+                raw = np.clip(raw, bounds[0], bounds[1])
             if i % cfg.tick_substeps == 0:
                 limits = self.limiter.limits(state.wrench, raw)
                 np.maximum(max_w, np.abs(state.wrench), out=max_w)
@@ -599,6 +773,7 @@ class InsertionSim:
             applied = self.lag(np.clip(raw, -limits, limits))
             d.ctrl[:] = applied
             mujoco.mj_step2(m, d)
+            self._ft_unread += 1
             np.maximum(max_a, np.abs(applied), out=max_a)
             np.maximum(excess, np.abs(applied) - limits, out=excess)
             penetration = max(penetration, self.max_penetration())

@@ -340,17 +340,27 @@ def _add_sensors_and_actuators(spec: mujoco.MjSpec) -> None:
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
 
-def build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
-    """The full scene as an editable ``MjSpec``."""
+def build_spec(cfg: SceneConfig, ft_history: int = 0) -> mujoco.MjSpec:
+    """The full scene as an editable ``MjSpec``.
+
+    :param cfg: the scene.
+    :param ft_history: samples of the F/T sensors MuJoCo keeps in ``MjData.history`` (0 = none).
+    """
     spec = mujoco.MjSpec.from_file(str(asset_path("mjcf", "arena.xml")))
     spec.option.timestep = cfg.timestep
     spec.modelname = f"share_rl_{cfg.spec.name}"
     _add_housing(spec, cfg)
     _add_wrist_and_plug(spec, cfg)
     _add_sensors_and_actuators(spec)
+    for sensor in spec.sensors:
+        if sensor.name in ("ft_force", "ft_torque"):
+            sensor.nsample = int(ft_history)
     return spec
 
 
-def build_model(cfg: SceneConfig | None = None) -> mujoco.MjModel:
-    """Compile the scene for ``cfg`` (defaults: HanDD, 0.2 mm clearance, 1 mm chamfer)."""
-    return build_spec(cfg or SceneConfig()).compile()
+def build_model(cfg: SceneConfig | None = None, ft_history: int = 0) -> mujoco.MjModel:
+    """Compile the scene for ``cfg`` (defaults: HanDD, 0.2 mm clearance, 1 mm chamfer).
+
+    :param ft_history: see :func:`build_spec`.
+    """
+    return build_spec(cfg or SceneConfig(), ft_history).compile()

@@ -1,4 +1,4 @@
-"""``ShareRL/HanDD-AMP-v1``: the paper's structured insertion task (the learned primitive AMP2)."""
+"""``ShareRL/HanDD-AMP-v2``: the paper's structured insertion task (the learned primitive AMP2)."""
 
 from __future__ import annotations
 
@@ -20,8 +20,8 @@ class HanDDAMPEnv(InsertionEnv):
 
     ## Action space
     `Box(-1, 1, (3,), float32)`: `(vx, vy, wc)` scaled linearly to +-20 mm/s, +-20 mm/s,
-    +-0.75 rad/s (task frame). z is pushed down with 2 N, a and b are held at 0 by the
-    controller. NaN/inf or a wrong shape raise `ValueError`; values outside [-1, 1] are clipped
+    +-0.75 rad/s (task frame). z is pushed down with 2 N (at most 10 mm/s in free space),
+    a and b are held at 0 by the controller (MP1 levelled them on the way down). NaN/inf or a wrong shape raise `ValueError`; values outside [-1, 1] are clipped
     and the clipped action is reported as `info["executed_action"]`.
 
     ## Observation space
@@ -31,7 +31,7 @@ class HanDDAMPEnv(InsertionEnv):
     | --- | --- | --- |
     | `image` | (128, 128, 3) uint8 | wrist camera, local view of the slot (absent with `vision=False`) |
     | `state` | (2, 9) float32 | 2 stacked frames of TCP pose without the learned axes' absolute positions (z [mm], a, b [deg]) + twist (vx, vy, vz [mm/s], wa, wb, wc [deg/s]) |
-    | `wrench` | (2, 6) float32 | 2 stacked F/T readings, reaction on the tool, task frame about the TCP [N, Nm]; +z when pressing down |
+    | `wrench` | (2, 6) float32 | 2 stacked F/T readings (the latest 500 Hz sample, 200 Hz bandwidth, noise), reaction on the tool, task frame about the TCP [N, Nm]; +z when pressing down |
 
     Task frame: origin at the centre of the slot opening, +z up; the seat is at z = -20 mm.
 
@@ -49,8 +49,12 @@ class HanDDAMPEnv(InsertionEnv):
     | physics blow-up | `truncated`, `info["sim_unstable"] = True` |
 
     ## Info
-    `is_success`, `primitive`, `cycle_time` (s since the rollout started, approach included),
-    `reward_sparse`, `reward_dense`, `max_abs_wrench`, `active_limits`, `max_limit_excess`
+    `is_success`, `primitive`, `cycle_time` (the paper's: on the last step, s from the rollout
+    start, approach included, to AMP2's success condition - the snap-in that follows is not
+    counted - or, for a failure, to the horizon: approach + 9 s; while running, the time so far),
+    `full_cycle_time` (everything, snap-in and hold included), `reward_sparse`, `reward_dense`,
+    `max_abs_wrench` (the F/T reading over every 500 Hz sample of the step),
+    `max_abs_contact_wrench` (the unfiltered contact wrench), `active_limits`, `max_limit_excess`
     (per axis, during the step), `executed_action`, `intervention` (set by wrappers), `sim_unstable`, `outcome`
     (on the last step: "latched", "not_latched", "missed_slot", "timeout", "left_workspace" or "sim_unstable").
 
@@ -59,13 +63,21 @@ class HanDDAMPEnv(InsertionEnv):
     - Reset heights are from the seated pose (5 mm above the housing for HanDD), raised when a
       tilted plug would otherwise start inside the housing.
     - MP3 runs with an 8 N adaptive contact limit on z (the hook needs 4-7 N to pass).
+    - The snap-in (MP3) runs after AMP2's success condition, as a scripted primitive: AMP2's 2 N
+      push cannot pass the latch hook (4-7 N), and the paper's 3.5 s cycle time leaves no room
+      for MP3's 1 mm/s over the last 4 mm (docs/environments.md, "Cycle time").
 
     ## Arguments
     `connector` ("handd" | "wide" | "twin_key"), `clearance` (m), `chamfer` (m), `limiter`
     ("adaptive" | "static" | "reference_error"), `limiter_kwargs`, `sensor_noise`, `vision`,
     `image_size`, `frame_stack`, `pose_in_state` ("unlearned" | "all" | "none"), `reward`,
     `success_classifier`, `max_episode_steps`, `reset_noise_scale` (1 = paper), `render_mode`,
-    `render_size`, `require_in_slot` (`False` = v0's success check; warns).
+    `render_size`, `require_in_slot` (`False` = v0's success check), `ft_bandwidth_hz` (Hz; `None`
+    = v1's instantaneous reading at the 100 Hz limiter ticks), `force_speed_limit` (m/s; `None` =
+    v1's pure force law), `bounded_velocity_lead` (`False` = v1's lead), `level_on_approach`
+    (`False` = v1's MP1, which keeps the reset tilt), `paper_cycle_time` (`False` = v1's
+    `cycle_time`, everything up to the episode end). The arguments of an older version together
+    give its behaviour and warn (`OutdatedEnvWarning`).
 
     ## Version history
     (the table in `share_rl_envs/registration.py`; every version stays registered)
@@ -73,6 +85,12 @@ class HanDDAMPEnv(InsertionEnv):
       warns (`OutdatedEnvWarning`) naming v1.
     - v1: success needs the plug inside the slot (centre within 1 mm of the slot axis at full depth);
       v0 also counted a plug pushed down beside the housing, where no latch is touched, as inserted.
+      Still made, and warns naming v2.
+    - v2: the paper's cycle time (to the success condition; a failure counts the horizon), and
+      contact forces bounded at impact: a 500 Hz F/T stream through a 200 Hz low-pass, FORCE axes
+      at most 10 mm/s in free space (a -50 N push met the housing with 143 N, now 13 N), velocity
+      targets lead by at most the contact force, MP1 levels a and b (v1 rotated a plug resting on
+      a corner at AMP2's start: 74 N on TwinKey).
     """
 
     def __init__(self, **kwargs) -> None:
@@ -109,6 +127,7 @@ class HanDDAMPEnv(InsertionEnv):
         extra["outcome"] = fired.outcome
         if fired.truncates:
             return stats, False, True, extra
+        self._condition_time = self.sim.time  # AMP2's success condition; the snap-in (MP3) and hold follow
         runner.transition(fired)
         stats += [r.stats for r in runner.run_scripted()]
         extra["outcome"] = self._attempt_outcome()

@@ -8,7 +8,7 @@ seated pose here, i.e. ``z = 25 mm - depth`` (5 mm above the housing for HanDD).
 | MP | paper | here |
 | --- | --- | --- |
 | MP6 reset | x ~ N(20, 5) mm, y ~ N(0, 5) mm, z 25 mm, a, b, c ~ N(0, 10 deg) | same (teleported in sim, see the env) |
-| MP1 approach | z -10 mm/s | z -10 mm/s, others held; ends on contact (Fz > 1.5 N) or z < -1 mm |
+| MP1 approach | z -10 mm/s, a, b 0 deg | z -10 mm/s, a, b to 0 (``level_on_approach``; v1 held the reset tilt), x, y, c held; ends on contact (Fz > 1.5 N) or z < -1 mm |
 | AMP2 insert | vx(o), vy(o), z 2 N force, wc(o) | learned vx, vy in +-20 mm/s, wc in +-0.75 rad/s (authors' bounds); z 2 N down; a, b to 0; ends at 4 mm above the seat (the plug rests on the latch hook) or by the learned termination; 9 s limit |
 | MP3 snap-in | z 1 mm/s | z -1 mm/s, x, y, c held, a, b to 0; adaptive limit with F* = 8 N on z (the hook needs 4-7 N); ends latched; 8 s limit |
 | MP4 hold | z 0 mm | z held for 0.2 s (terminal) |
@@ -57,6 +57,9 @@ class HanDDNetParams:
     :param reset_height: MP5/MP6 height above the seat, m.
     :param reset_mean: MP6 mean offsets (x, y, a, b, c), m and rad.
     :param reset_std: MP6 std (x, y, a, b, c), m and rad.
+    :param level_on_approach: MP1 drives a and b to 0 in free space, as the paper's table has it
+        (``False`` = v1, which held the reset tilt through MP1 so that AMP2's a, b = 0 setpoint
+        rotated a plug already resting on a corner: 74 N on TwinKey).
     """
 
     depth: float = 20e-3
@@ -75,6 +78,7 @@ class HanDDNetParams:
     reset_height: float = 25e-3
     reset_mean: tuple = (20e-3, 0.0, 0.0, 0.0, 0.0)
     reset_std: tuple = (5e-3, 5e-3, 10 * DEG, 10 * DEG, 10 * DEG)
+    level_on_approach: bool = True
 
     @property
     def reset_z(self) -> float:
@@ -109,7 +113,7 @@ def handd_net(params: HanDDNetParams | None = None) -> MPNet:
         Primitive(
             name="MP1_approach",
             modes=("position", "position", "velocity", "position", "position", "position"),
-            setpoint=(hold, hold, -p.approach_speed, hold, hold, hold),
+            setpoint=(hold, hold, -p.approach_speed) + ((0.0, 0.0) if p.level_on_approach else (hold, hold)) + (hold,),
             stop=(
                 ForceThreshold(axis="z", threshold=p.contact_force, direction="above", outcome="contact"),
                 PoseThreshold(axis="z", value=-1e-3, direction="below", outcome="contact"),

@@ -29,7 +29,14 @@ from share_rl_envs.core.validation import (
 from share_rl_envs.primitives import ActionSpec
 from share_rl_envs.registration import warn_if_outdated
 from share_rl_envs.sim.connectors import CONNECTORS, get_connector
-from share_rl_envs.sim.insertion_sim import LIMITERS, InsertionSim, SimConfig, StepStats
+from share_rl_envs.sim.insertion_sim import (
+    DEFAULT_FORCE_SPEED_LIMIT,
+    DEFAULT_FT_BANDWIDTH_HZ,
+    LIMITERS,
+    InsertionSim,
+    SimConfig,
+    StepStats,
+)
 from share_rl_envs.sim.scene import SceneConfig
 from share_rl_envs.tasks.handd_net import HanDDNetParams
 from share_rl_envs.viewer import DisplayError, FrameWindow, has_display
@@ -96,6 +103,11 @@ class InsertionEnv(gym.Env, EzPickle):
         render_mode: str | None = None,
         render_size: int = 480,
         require_in_slot: bool = True,
+        ft_bandwidth_hz: float | None = DEFAULT_FT_BANDWIDTH_HZ,
+        force_speed_limit: float | None = DEFAULT_FORCE_SPEED_LIMIT[0],
+        bounded_velocity_lead: bool = True,
+        level_on_approach: bool = True,
+        paper_cycle_time: bool = True,
         **unknown,
     ) -> None:
         EzPickle.__init__(
@@ -104,7 +116,9 @@ class InsertionEnv(gym.Env, EzPickle):
             frame_stack=frame_stack, pose_in_state=pose_in_state, reward=reward,
             success_classifier=success_classifier, max_episode_steps=max_episode_steps,
             reset_noise_scale=reset_noise_scale, render_mode=render_mode, render_size=render_size,
-            require_in_slot=require_in_slot,
+            require_in_slot=require_in_slot, ft_bandwidth_hz=ft_bandwidth_hz, force_speed_limit=force_speed_limit,
+            bounded_velocity_lead=bounded_velocity_lead, level_on_approach=level_on_approach,
+            paper_cycle_time=paper_cycle_time,
         )
         if unknown:
             valid = parameter_names(InsertionEnv.__init__)
@@ -126,6 +140,13 @@ class InsertionEnv(gym.Env, EzPickle):
         check_choice(render_mode, "render_mode", self.metadata["render_modes"], allow_none=True)
         check_int(render_size, "render_size", 16, MAX_IMAGE_SIZE)
         require_in_slot = check_bool(require_in_slot, "require_in_slot")
+        if ft_bandwidth_hz is not None:
+            check_real(ft_bandwidth_hz, "ft_bandwidth_hz", 0.0, low_open=True, hint="Hz; None = v1's instantaneous reading")
+        if force_speed_limit is not None:
+            check_real(force_speed_limit, "force_speed_limit", 0.0, low_open=True, hint="m/s; None = v1's pure force law")
+        bounded_velocity_lead = check_bool(bounded_velocity_lead, "bounded_velocity_lead")
+        level_on_approach = check_bool(level_on_approach, "level_on_approach")
+        self.paper_cycle_time = check_bool(paper_cycle_time, "paper_cycle_time")
         if render_mode == "human" and not has_display():
             raise DisplayError("render_mode='human' needs a display: set DISPLAY or run under xvfb-run; or use "
                                "render_mode='rgb_array' and save the frames")
@@ -143,7 +164,8 @@ class InsertionEnv(gym.Env, EzPickle):
         self.reset_noise_scale = float(reset_noise_scale)
         self.render_mode = render_mode
         self.render_size = int(render_size)
-        self.net_params = HanDDNetParams(depth=spec.depth)
+        self.net_params = HanDDNetParams(depth=spec.depth, level_on_approach=level_on_approach)
+        speed_limit = None if force_speed_limit is None else (float(force_speed_limit),) * 3 + DEFAULT_FORCE_SPEED_LIMIT[3:]
         self.sim = InsertionSim(
             SimConfig(
                 scene=SceneConfig(connector=spec, clearance=clearance, chamfer=chamfer),
@@ -151,9 +173,16 @@ class InsertionEnv(gym.Env, EzPickle):
                 limiter_kwargs=limiter_kwargs,
                 sensor_noise=FTSensorNoise(enabled=bool(sensor_noise)),
                 require_in_slot=require_in_slot,
+                ft_bandwidth_hz=None if ft_bandwidth_hz is None else float(ft_bandwidth_hz),
+                force_speed_limit=speed_limit,
+                bounded_velocity_lead=bounded_velocity_lead,
             )
         )
-        warn_if_outdated(type(self), spec.name, self.vision, {"require_in_slot": require_in_slot})
+        warn_if_outdated(type(self), spec.name, self.vision, {
+            "require_in_slot": require_in_slot, "ft_bandwidth_hz": ft_bandwidth_hz, "force_speed_limit": force_speed_limit,
+            "bounded_velocity_lead": bounded_velocity_lead, "level_on_approach": level_on_approach,
+            "paper_cycle_time": self.paper_cycle_time,
+        })
         self.action_spec = self._make_action_spec()
         self.action_space = spaces.Box(-1.0, 1.0, (self.action_spec.dim,), dtype=np.float32)
         learned = set(self.action_spec.indices)
@@ -175,6 +204,8 @@ class InsertionEnv(gym.Env, EzPickle):
         self._last_obs: dict | None = None
         self._steps = 0
         self._rollout_start = 0.0
+        self._learned_start = 0.0
+        self._condition_time: float | None = None
         self._done = True
         self._window = None
 
@@ -224,11 +255,13 @@ class InsertionEnv(gym.Env, EzPickle):
             self.sim.reset(position, rotvec, seed=int(self.np_random.integers(2**31)))
             self._rollout_start = self.sim.time
             stats = self._after_teleport()
+            self._learned_start = self.sim.time
             if self._ready():
                 break
         else:
             raise RuntimeError("could not reach the learned primitive after 5 reset attempts (approach kept failing)")
         self._steps = 0
+        self._condition_time = None
         self._done = False
         self._frames.clear()
         obs = self._observe(fill=True)
@@ -271,15 +304,37 @@ class InsertionEnv(gym.Env, EzPickle):
             extra.setdefault("outcome", "timeout")
         obs = self._observe()
         success = self.sim.is_latched() and not unstable
+        if success and self._condition_time is None:
+            self._condition_time = self.sim.time  # the step that latched (6-DoF); AMP envs set it at AMP2's exit
         reward_sparse = self._sparse_reward(obs, success) if terminated else 0.0
         reward_dense = -abs(float(self.sim.tcp_pose6()[2]) + self.connector.depth) * 100.0  # cm from the seat
         reward = reward_sparse if self.reward_type == "sparse" else reward_dense
         info = self._info(stats, executed.astype(np.float32), outcome=extra.get("outcome"))
         info.update(reward_sparse=reward_sparse, reward_dense=reward_dense, sim_unstable=unstable)
+        if terminated or truncated:
+            info["cycle_time"] = self._cycle_time(success)
         self._done = terminated or truncated
         if self.render_mode == "human":  # Gymnasium's convention: human mode draws every step
             self.render()
         return obs, float(reward), bool(terminated), bool(truncated), info
+
+    def _cycle_time(self, success: bool) -> float:
+        """The paper's cycle time of a finished rollout: from the rollout start (approach included) to the
+        success condition, or to the horizon for a failure, so no success lasts longer than a failure.
+
+        With ``paper_cycle_time=False`` (v1) it is :attr:`full_cycle_time` instead.
+        """
+        if not self.paper_cycle_time:
+            return self.full_cycle_time
+        if success and self._condition_time is not None:
+            return float(self._condition_time - self._rollout_start)
+        horizon = self.max_episode_steps * self.sim.config.ctrl_dt
+        return float(self._learned_start - self._rollout_start + horizon)
+
+    @property
+    def full_cycle_time(self) -> float:
+        """Time since the rollout started, everything included (what runs after success too), s."""
+        return float(self.sim.time - self._rollout_start)
 
     def _sparse_reward(self, obs: dict, success: bool) -> float:
         if self.success_classifier is not None:
@@ -324,13 +379,16 @@ class InsertionEnv(gym.Env, EzPickle):
             excess = np.max([s.max_limit_excess for s in stats], axis=0)
         else:
             max_wrench, limits, excess = np.zeros(6), self.sim.active_limits, np.full(6, -np.inf)
+        contact = np.max([s.max_abs_contact for s in stats], axis=0) if stats else np.zeros(6)
         return {
             "is_success": bool(self.sim.is_latched()),
             "primitive": self._primitive_name(),
-            "cycle_time": float(self.sim.time - self._rollout_start),
+            "cycle_time": self.full_cycle_time,  # while running; the paper's definition at the end (step)
+            "full_cycle_time": self.full_cycle_time,
             "reward_sparse": 0.0,
             "reward_dense": 0.0,
             "max_abs_wrench": np.asarray(max_wrench, dtype=np.float32).copy(),
+            "max_abs_contact_wrench": np.asarray(contact, dtype=np.float32).copy(),
             "active_limits": np.asarray(limits, dtype=np.float32).copy(),
             "max_limit_excess": np.asarray(excess, dtype=np.float32).copy(),
             "executed_action": np.array(executed, dtype=np.float32),

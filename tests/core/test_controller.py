@@ -18,6 +18,7 @@ from share_rl_envs.core.controller import (
     critical_damping,
     impedance_wrench,
     pose_error,
+    speed_limited_force,
 )
 from share_rl_envs.core.rotations import quat_from_euler_xyz, quat_mul, rotation_error, rotvec_to_quat
 
@@ -246,3 +247,19 @@ def test_robot_state_vectors_and_validation():
         RobotState(np.zeros(3), np.zeros(4))
     with pytest.raises(ValueError, match=r"angular_velocity\[1\]"):
         RobotState(np.zeros(3), IDENTITY, angular_velocity=[0, np.nan, 0])
+
+
+# --------------------------------------------------------------------------- speed-limited FORCE axes
+
+
+def test_speed_limited_force_moves_at_the_limit_toward_the_force_and_bounds_the_push() -> None:
+    P, V, F = AxisMode.POSITION, AxisMode.VELOCITY, AxisMode.FORCE
+    command = HybridCommand((V, F, F, P, P, F), (0.01, 3.0, -2.0, 0.1, 0.0, 0.0))
+    limit = (0.01, 0.02, 0.03, 0.1, 0.2, 0.3)
+    converted, lower, upper = speed_limited_force(command, limit)
+    assert converted.modes == (V, V, V, P, P, V)
+    np.testing.assert_allclose(converted.setpoint, (0.01, 0.02, -0.03, 0.1, 0.0, 0.0))
+    np.testing.assert_array_equal(lower, (-np.inf, -np.inf, -2.0, -np.inf, -np.inf, 0.0))
+    np.testing.assert_array_equal(upper, (np.inf, 3.0, np.inf, np.inf, np.inf, 0.0))
+    with pytest.raises(ValueError, match="speed_limit must be >= 0"):
+        speed_limited_force(command, (-1.0,) * 6)

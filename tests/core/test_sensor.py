@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from share_rl_envs.core.sensor import FTSensorModel, FTSensorNoise
+from share_rl_envs.core.sensor import FTLowPass, FTSensorModel, FTSensorNoise
 
 WRENCH = np.array([1.0, -2.0, 20.0, 0.1, -0.2, 0.3])
 
@@ -83,3 +83,37 @@ def test_invalid_std_is_rejected(field: str, value: object) -> None:
 def test_apply_rejects_bad_wrench(wrench: object) -> None:
     with pytest.raises(ValueError, match="wrench"):
         FTSensorModel(seed=0).apply(wrench)
+
+
+# --------------------------------------------------------------------------- FTLowPass (the bandwidth)
+
+
+def test_low_pass_step_response_is_the_first_order_one() -> None:
+    dt, cutoff = 0.002, 200.0
+    lp = FTLowPass(cutoff, dt, max_block=5)
+    lp.reset(np.zeros(6))
+    out = np.concatenate([lp.filter(np.ones((5, 6))) for _ in range(4)])
+    a = math.exp(-2 * math.pi * cutoff * dt)
+    expected = 1.0 - a ** np.arange(1, 21)
+    np.testing.assert_allclose(out[:, 2], expected, rtol=1e-12)
+
+
+def test_low_pass_blocks_equal_sample_by_sample() -> None:
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(10, 6))
+    whole, single = FTLowPass(50.0, 0.002, 10), FTLowPass(50.0, 0.002, 10)
+    whole.reset(np.ones(6))
+    single.reset(np.ones(6))
+    one_by_one = np.concatenate([single.filter(x[i:i + 1]) for i in range(10)])
+    np.testing.assert_allclose(whole.filter(x), one_by_one, rtol=1e-12)
+    np.testing.assert_allclose(whole.value, single.value)
+
+
+def test_low_pass_without_cutoff_passes_through_and_checks_its_arguments() -> None:
+    lp = FTLowPass(None, 0.002, 3)
+    x = np.arange(18.0).reshape(3, 6)
+    np.testing.assert_array_equal(lp.filter(x), x)
+    with pytest.raises(ValueError, match="1 to 3 samples"):
+        lp.filter(np.zeros((4, 6)))
+    with pytest.raises(ValueError, match="cutoff_hz must be > 0"):
+        FTLowPass(0.0, 0.002, 3)

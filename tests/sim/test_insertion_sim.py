@@ -57,8 +57,8 @@ def test_sim_pickles_and_keeps_running() -> None:
 
 
 def test_actuator_law_equals_the_pure_controller() -> None:
-    """With the limiter wide open, the C-side actuator force is the pure controller's wrench."""
-    sim = InsertionSim(SimConfig(limiter="static", limiter_dt=0.002))
+    """With the limiter wide open, the C-side actuator force is the pure controller's wrench (pure FORCE law, v1)."""
+    sim = InsertionSim(SimConfig(limiter="static", limiter_dt=0.002, force_speed_limit=None))
     sim.reset((0.5e-3, -0.3e-3, 8e-3), (0.02, -0.01, 0.03))
     command = HybridCommand((P, F, P, P, P, P), (1e-3, 0.5, 9e-3, 0.0, 0.01, 0.0))
     controller = TaskFrameController(sim.config.gains, sim.config.pose_lower, sim.config.pose_upper)

@@ -51,10 +51,10 @@ def test_aligned_plug_under_constant_push_inserts_and_latches(connector: str, cl
 def test_constant_force_push_inserts_and_latches(connector: str) -> None:
     sim = make_sim(connector)
     sim.reset((0.0, 0.0, 0.5e-3))
-    # Compliant in x, y; rotations held; 12 N down (above every variant's snap-in peak, 6-11 N).
-    deepest = hold(sim, HybridCommand((F, F, F, P, P, P), (0, 0, -12.0, 0, 0, 0)), steps=20)
+    # Compliant in x, y; rotations held; 12 N down (above every variant's snap-in peak, 6-11 N), at
+    # most 10 mm/s in free space (SimConfig.force_speed_limit): 20 mm take 2 s.
+    deepest = hold(sim, HybridCommand((F, F, F, P, P, P), (0, 0, -12.0, 0, 0, 0)), steps=30)
     assert sim.is_latched()
-    # A 12 N push reaches ~48 mm/s in free space; impacts at that speed sink deeper (~0.37 v * 4 ms).
     assert deepest < 0.1e-3
 
 

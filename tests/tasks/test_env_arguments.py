@@ -81,9 +81,9 @@ def test_bad_keyword_arguments_name_the_valid_values(env_cls, kwargs, error, mat
 
 def test_bad_keyword_arguments_through_gym_make() -> None:
     with pytest.raises(TypeError, match=r"vision must be a bool"):
-        gym.make("ShareRL/HanDD-AMP-v1", vision="no")
+        gym.make("ShareRL/HanDD-AMP-v2", vision="no")
     with pytest.raises(TypeError, match=r"success_classifier must be None or a callable"):
-        gym.make("ShareRL/HanDD-6DoF-v1", success_classifier="x")
+        gym.make("ShareRL/HanDD-6DoF-v2", success_classifier="x")
 
 
 def test_good_values_of_numpy_types_work_and_match_python_types() -> None:

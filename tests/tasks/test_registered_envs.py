@@ -184,14 +184,18 @@ def test_rgb_array_render() -> None:
 @pytest.mark.parametrize("old_id", OLD_IDS)
 def test_old_ids_make_an_env_and_warn_naming_the_newest_and_the_change(old_id: str) -> None:
     newest = old_id[: old_id.rindex("-v")] + f"-v{share_rl_envs.registration.NEWEST_VERSION}"
-    with pytest.warns(OutdatedEnvWarning, match=rf"{old_id} .*newest version is {newest}\..*beside the housing"):
+    version = int(old_id[old_id.rindex("-v") + 2:])
+    change = "beside the housing" if version == 0 else "the paper's cycle time"
+    with pytest.warns(OutdatedEnvWarning, match=rf"{old_id} .*newest version is {newest}\..*{change}"):
         env = gym.make(old_id)
-    assert env.unwrapped.sim.config.require_in_slot is False
+    config = env.unwrapped.sim.config
+    assert config.require_in_slot is (version > 0)
+    assert config.ft_bandwidth_hz is None and config.force_speed_limit is None and not env.unwrapped.paper_cycle_time
     env.close()
 
 
-def test_the_named_v0_id_warns_naming_v1() -> None:
-    with pytest.warns(OutdatedEnvWarning, match="ShareRL/HanDD-AMP-v1"):
+def test_the_named_v0_id_warns_naming_every_newer_version() -> None:
+    with pytest.warns(OutdatedEnvWarning, match="ShareRL/HanDD-AMP-v2.*v1: .*v2: "):
         gym.make("ShareRL/HanDD-AMP-v0").close()
 
 

@@ -11,6 +11,7 @@ import pytest
 from share_rl.harness import table1, train
 from share_rl.harness.evaluation import evaluate
 from share_rl_algos.baselines import make_env
+from share_rl_envs.registration import env_id
 from share_rl.harness.configs import (CYCLE_TIME_VARIANTS, PAPER_TABLE1, PROFILES, ROWS, TEMPERATURE_VARIANTS, VARIANTS,
                                Profile, changes_from_base, get_row, settings)
 
@@ -122,7 +123,7 @@ def test_tiny_table1_end_to_end(tmp_path):
     for r in records:
         assert r["profile"] == "tiny" and r["seed"] == 0
         structured = not ROWS[r["row"]].trains or ROWS[r["row"]].structured
-        assert r["env_id"] == ("ShareRL/HanDD-AMP-v1" if structured else "ShareRL/HanDD-6DoF-v1")
+        assert r["env_id"] == env_id("handd", "AMP" if structured else "6DoF")
         assert 0.0 <= r["success_rate"] <= 1.0
         assert r["cycle_time_s"] > 0 and r["wall_time_s"] >= 0
         assert r["env_steps"] >= (PROFILES["tiny"].total_steps if ROWS[r["row"]].trains else 0)

@@ -10,7 +10,9 @@ AMP2 in AMP envs, every step in 6-DoF envs), ``peak_N`` (per axis, max |reading|
 ``peak_contact_N`` (the same for the unfiltered contact wrench), ``sustained_excess_N`` (per axis,
 the largest 100 ms mean of ``|reading| - active limit``; <= 0 means the limit held on average),
 ``f_max`` (30 N, 10 Nm), ``sim_unstable`` (episodes that blew up) and the outcomes. Target under
-the adaptive limiter: no sustained excess above 1 N (0.1 Nm) and no peak above f_max.
+the adaptive limiter, during AMP2 (``target_applies``: the AMP envs): no sustained excess above 1 N
+(0.1 Nm) and no peak above f_max. The 6-DoF envs are recorded for comparison: there the policy
+drives z itself at up to 20 mm/s, and nothing structures the contact.
 
     python -m benchmarks.force_safety            # writes results/force_safety.json
 """
@@ -129,6 +131,7 @@ def soak(env_id: str, policy: str, steps: int, seed: int = 0) -> dict:
         "peak_N": dict(zip(AXES, peak.tolist())), "peak_contact_N": dict(zip(AXES, peak_contact.tolist())),
         "sustained_excess_N": dict(zip(AXES, best_excess.tolist())),
         "f_max": dict(zip(AXES, FREE_SPACE_WRENCH)), "sim_unstable": unstable, "outcomes": outcomes,
+        "learned_part": "AMP2" if structured else "the whole episode", "target_applies": structured,
         "wall_s": time.perf_counter() - start,
     }
 
@@ -155,8 +158,9 @@ def main() -> None:
             records.append(r)
             peak = " ".join(f"{a}={r['peak_N'][a]:.1f}" for a in AXES)
             excess = " ".join(f"{a}={r['sustained_excess_N'][a]:.2f}" for a in AXES)
+            verdict = ("ok" if r["meets_target"] else "MISSED") if r["target_applies"] else "no target (6-DoF)"
             print(f"{env_id:28s} {policy:10s} peak {peak} | sustained excess {excess} | unstable {r['sim_unstable']} "
-                  f"| {'ok' if r['meets_target'] else 'MISSED'} ({r['wall_s']:.0f} s)", flush=True)
+                  f"| {verdict} ({r['wall_s']:.0f} s)", flush=True)
     print("wrote", write_results(args.out, records, sustained_window_s=SUSTAINED_WINDOW_S))
 
 

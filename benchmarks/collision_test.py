@@ -13,6 +13,11 @@ Metrics per case (force = noise-free contact force on z, sampled at 100 Hz):
 ``steady_state_N`` (mean over the last 1 s), ``settle_time_s`` (from first contact
 to the last exit of the 50 ms moving average from F* +- 1 N; null when it never settles), ``mean_error_N`` and
 ``std_error_N`` of (F - F*) after settling. Paper, real UR3e: 0.303 s, 0.004 N, 0.37 N.
+Impact: ``peak_N``, the largest |F/T reading| on z over the whole run, taken from every 500 Hz
+sample of the sensor stream (``sim.last_ft_trace.reading``: the noise-free reading through the
+sensor's 200 Hz low-pass, ``SimConfig.ft_bandwidth_hz``), and ``peak_contact_N``, the same for the
+unfiltered contact wrench (``.contact``); both for every limiter, so the impact the 100 Hz samples
+above miss is on record.
 
     python benchmarks/collision_test.py            # writes results/collision_test.{json,png}
 """
@@ -62,8 +67,12 @@ def run_case(case: Case, duration_s: float = 3.0, seed: int = 0) -> dict:
     target = -COMMAND_N / cfg.gains.kp[2]
     command = HybridCommand((P, P, P, P, P, P), (0, 0, target, 0, 0, turn))
     t, force, limit = [], [], []
+    peak = peak_contact = 0.0
     for _ in range(int(round(duration_s / cfg.ctrl_dt))):
         sim.step(command)
+        trace = sim.last_ft_trace
+        peak = max(peak, float(np.abs(trace.reading[:, 2]).max()))
+        peak_contact = max(peak_contact, float(np.abs(trace.contact[:, 2]).max()))
         t.append(sim.time)
         force.append(sim.contact_wrench()[2])
         limit.append(sim.active_limits[2])
@@ -78,6 +87,9 @@ def run_case(case: Case, duration_s: float = 3.0, seed: int = 0) -> dict:
         "f_max_N": F_MAX,
         "f_star_N": F_STAR,
         "steady_state_N": float(force[t > t[-1] - 1.0].mean()),
+        "peak_N": peak,
+        "peak_contact_N": peak_contact,
+        "ft_bandwidth_hz": cfg.ft_bandwidth_hz,
         "settle_time_s": None,
         "mean_error_N": None,
         "std_error_N": None,

@@ -75,6 +75,14 @@ class FTSensorModel:
         self._bias = self._sample_bias()
 
     @property
+    def _noise_std(self) -> np.ndarray:
+        # cached per noise setting: add_noise runs at every limiter tick
+        key = (self.noise.force_std, self.noise.torque_std)
+        if getattr(self, "_std_key", None) != key:
+            self._std_key, self._std = key, self.noise.noise_std
+        return self._std
+
+    @property
     def bias(self) -> np.ndarray:
         """Current per-episode bias, shape (6,)."""
         return self._bias.copy()
@@ -110,19 +118,21 @@ class FTSensorModel:
         """Unchecked :meth:`apply` for trusted per-tick callers (a float array of shape (6,))."""
         if not self.noise.enabled:
             return reading.copy()
-        return reading + self._bias + self._rng.normal(0.0, self.noise.noise_std)
+        return reading + self._bias + self._noise_std * self._rng.standard_normal(6)
 
 
 class FTLowPass:
     """The sensor's bandwidth: an exact first-order low-pass over blocks of uniformly spaced samples.
 
-    ``y_k = a * y_{k-1} + (1 - a) * x_k`` with ``a = exp(-2 pi f_c dt)``, evaluated for a block of up
-    to ``max_block`` samples at once as ``y = L @ x + decay * y_prev`` (``L`` lower-triangular), so a
-    control loop that reads the sensor every few physics steps pays one small matrix product.
+    ``y_k = a * y_{k-1} + (1 - a) * x_k`` with ``a = exp(-2 pi f_c dt)``. A block of ``n`` samples
+    moves the output to ``a^n y + sum_j w_j x_j`` (:meth:`decay`, :meth:`block_weights`), so a
+    control loop that reads the sensor every few physics steps needs only the weighted sum of the
+    new samples; :meth:`response` gives every sample's output at once (``L @ x + decay * y0``,
+    ``L`` lower-triangular).
 
     :param cutoff_hz: -3 dB frequency ``f_c``, Hz (> 0); ``None`` passes samples through unchanged.
     :param dt: sample period, s (> 0).
-    :param max_block: largest block :meth:`filter` accepts.
+    :param max_block: largest block accepted.
     :raises ValueError: for a non-positive cutoff, period or block size.
     """
 
@@ -147,17 +157,33 @@ class FTLowPass:
         return self._y.copy()
 
     def reset(self, value: ArrayLike) -> None:
-        """Start from ``value`` (a sensor at rest reads its input)."""
+        """Set the output (a sensor at rest reads its input)."""
         self._y = np.array(value, dtype=float)
 
-    def filter(self, samples: np.ndarray) -> np.ndarray:
-        """Filter a block of samples, oldest first, shape ``(n, d)`` with ``1 <= n <= max_block``; return ``(n, d)``."""
-        n = len(samples)
+    def _check(self, n: int) -> None:
         if not 1 <= n <= self.max_block:
             raise ValueError(f"a block has 1 to {self.max_block} samples, got {n}")
+
+    def decay(self, n: int) -> float:
+        """Weight of the previous output after a block of ``n`` samples, ``a^n``."""
+        self._check(n)
+        return float(self._decay[n - 1])
+
+    def block_weights(self, n: int) -> np.ndarray:
+        """Weights of a block's ``n`` samples (oldest first) in the output after it; they sum to ``1 - a^n``."""
+        self._check(n)
+        return self._gain[n - 1, :n]
+
+    def response(self, samples: np.ndarray, start: ArrayLike) -> np.ndarray:
+        """Output at every sample of ``samples`` (``(n, d)``, oldest first) from output ``start``; no state change."""
+        n = len(samples)
+        self._check(n)
         if self.cutoff_hz is None:
-            out = np.array(samples, dtype=float)
-        else:
-            out = self._gain[:n, :n] @ samples + self._decay[:n, None] * self._y
+            return np.array(samples, dtype=float)
+        return self._gain[:n, :n] @ samples + self._decay[:n, None] * np.asarray(start, dtype=float)
+
+    def filter(self, samples: np.ndarray) -> np.ndarray:
+        """Filter a block of samples (``(n, d)``, oldest first) and move the output to its last one."""
+        out = self.response(samples, self._y)
         self._y = out[-1].copy()
         return out

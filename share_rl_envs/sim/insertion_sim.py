@@ -260,7 +260,7 @@ class InsertionSim:
     def __init__(self, config: SimConfig | None = None, seed: int | None = None) -> None:
         self.config = cfg = config or SimConfig()
         streamed = cfg.ft_bandwidth_hz is not None
-        self.model = build_model(cfg.scene, ft_history=cfg.tick_substeps if streamed else 0)
+        self.model = build_model(cfg.scene, ft_history=cfg.substeps if streamed else 0)
         self.data = mujoco.MjData(self.model)
         self.connector = cfg.scene.spec
         self.controller = TaskFrameController(cfg.gains, cfg.pose_lower, cfg.pose_upper)
@@ -282,9 +282,10 @@ class InsertionSim:
         self._force_adr = int(m.sensor_adr[m.sensor("ft_force").id])
         self._torque_adr = int(m.sensor_adr[m.sensor("ft_torque").id])
         # The 500 Hz F/T stream: MuJoCo records every physics step's sample in MjData.history.
-        self._ft_filter = FTLowPass(cfg.ft_bandwidth_hz, cfg.scene.timestep, cfg.tick_substeps) if streamed else None
+        self._ft_filter = FTLowPass(cfg.ft_bandwidth_hz, cfg.scene.timestep, cfg.substeps) if streamed else None
         self._ft_history = (int(m.sensor_historyadr[m.sensor("ft_force").id]),
-                            int(m.sensor_historyadr[m.sensor("ft_torque").id]), cfg.tick_substeps)
+                            int(m.sensor_historyadr[m.sensor("ft_torque").id]), cfg.substeps)
+        self._ft_step_start = np.zeros(6)
         self._ft_unread = 0
         self._ft_blocks: list = []
         self.last_ft_trace: FTTrace | None = None
@@ -402,14 +403,21 @@ class InsertionSim:
         mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tcp_site, vel, 0)
         return np.concatenate([vel[3:], vel[:3]])
 
-    def _contact_wrench_list(self) -> list[float]:
-        """:meth:`contact_wrench` as 6 Python floats (the per-tick path; numpy costs ~1 us per call on (6,) arrays)."""
+    def _contact_wrench_list(self, sensor: list[float] | None = None, tare: float = 1.0) -> list[float]:
+        """:meth:`contact_wrench` as 6 Python floats (the per-tick path; numpy costs ~1 us per call on (6,) arrays).
+
+        :param sensor: raw force and torque (sensor frame, 6 values) instead of the current sensor data.
+        :param tare: scale of the weight tare (the weights' sum when ``sensor`` is a weighted sum of samples).
+        """
         d = self.data
         r0, r1, r2, r3, r4, r5, r6, r7, r8 = d.site_xmat[self._ft_site].tolist()
-        sensor = d.sensordata.tolist()
-        fa, ta = self._force_adr, self._torque_adr
+        if sensor is None:
+            sensor = d.sensordata.tolist()
+            fa, ta = self._force_adr, self._torque_adr
+        else:
+            fa, ta = 0, 3
         # A free plug reads its weight (the wrist holds it up: +m g in world z) with the COM lever.
-        w = self._plug_weight
+        w = self._plug_weight * tare
         fs0, fs1, fs2 = r6 * w, r7 * w, r8 * w  # = R^T [0, 0, m g]
         c0, c1, c2 = self._plug_com_from_ft_list
         df0, df1, df2 = fs0 - sensor[fa], fs1 - sensor[fa + 1], fs2 - sensor[fa + 2]
@@ -442,51 +450,59 @@ class InsertionSim:
             return self.sensor.add_noise(self.contact_wrench())
         return self.sensor.add_noise(self._ft_filter.value)
 
-    def _read_ft_stream(self, limits) -> None:
-        """Pass the F/T samples recorded since the last read through the sensor's low-pass.
+    def _ft_samples(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """The newest ``n`` samples of the F/T sensors' history (sensor frame), oldest first: force, torque."""
+        h = self.data.history
+        force_adr, torque_adr, size = self._ft_history
+        cursor = int(h[force_adr + 1])  # slot of the newest sample (both sensors step together)
+        force = h[force_adr + 2 + size: force_adr + 2 + 4 * size].reshape(size, 3)
+        torque = h[torque_adr + 2 + size: torque_adr + 2 + 4 * size].reshape(size, 3)
+        start = cursor - n + 1
+        if start >= 0:
+            return force[start:cursor + 1], torque[start:cursor + 1]
+        rows = np.arange(start, cursor + 1) % size
+        return force[rows], torque[rows]
 
-        The samples come from MuJoCo's sensor history (one per physics step, in the sensor frame) and
-        are turned into the task frame with the current plug orientation: over one limiter tick (10 ms)
-        it turns by at most 0.0075 rad at AMP2's top yaw rate, a < 1 % error.
+    def _read_ft_stream(self, limits) -> None:
+        """Move the sensor's output over the samples recorded since the last read (one per physics step).
+
+        The samples are in the sensor frame; the task-frame map (orientation, tare, lever) is taken
+        at the read: over one limiter tick (10 ms) the plug turns by at most 0.0075 rad at AMP2's
+        top yaw rate, a < 1 % error. Being linear, the map is applied once, to the block's weighted
+        sum (:meth:`FTLowPass.block_weights`); :meth:`_close_ft_trace` later maps every sample.
 
         :param limits: the wrench limits in force while the samples were taken (kept for the trace).
         """
         n = self._ft_unread
         if n == 0 or self._ft_filter is None:
             return
-        h, d = self.data.history, self.data
-        force_adr, torque_adr, size = self._ft_history
-        cursor = int(h[force_adr + 1])  # slot of the newest sample (both sensors step together)
-        rows = np.arange(cursor - n + 1, cursor + 1) % size
-        sensor_force = h[force_adr + 2 + size: force_adr + 2 + 4 * size].reshape(size, 3)[rows]
-        sensor_torque = h[torque_adr + 2 + size: torque_adr + 2 + 4 * size].reshape(size, 3)[rows]
-        # contact = A [s_f; s_t] + b: f = R (w - s_f), t = R (c x w - s_t) + l x f (see _contact_wrench_list;
-        # w = the plug's weight in the sensor frame, c = its COM, l = the F/T site seen from the TCP).
-        rot = d.site_xmat[self._ft_site].reshape(3, 3)
-        w0, w1, w2 = weight = self._plug_weight * rot[2]
-        c0, c1, c2 = self._plug_com_from_ft_list
-        p0, p1, p2 = d.site_xpos[self._ft_site].tolist()
-        q0, q1, q2 = d.site_xpos[self._tcp_site].tolist()
-        l0, l1, l2 = p0 - q0, p1 - q1, p2 - q2
-        lever_rot = np.array([[0.0, -l2, l1], [l2, 0.0, -l0], [-l1, l0, 0.0]]) @ rot
-        offset = np.empty(6)
-        offset[:3] = rot @ weight
-        offset[3:] = rot @ np.array([c1 * w2 - c2 * w1, c2 * w0 - c0 * w2, c0 * w1 - c1 * w0]) + lever_rot @ weight
-        contact = offset - sensor_force @ np.hstack([rot.T, lever_rot.T]) - sensor_torque @ np.hstack([np.zeros((3, 3)), rot.T])
-        reading = self._ft_filter.filter(contact)
-        self._ft_blocks.append((contact, reading, list(limits)))
+        lp = self._ft_filter
+        force, torque = self._ft_samples(n)
+        weights = lp.block_weights(n)
+        decay = lp.decay(n)
+        block = self._contact_wrench_list((weights @ force).tolist() + (weights @ torque).tolist(), 1.0 - decay)
+        lp.reset(decay * lp.value + np.array(block))
+        d = self.data
+        self._ft_blocks.append((n, d.site_xmat[self._ft_site].copy(),
+                                d.site_xpos[self._ft_site] - d.site_xpos[self._tcp_site], list(limits)))
         self._ft_unread = 0
 
     def _close_ft_trace(self) -> FTTrace | None:
-        """Collect the step's F/T samples into :attr:`last_ft_trace` (``None`` without the stream)."""
+        """Map every F/T sample of the step into the task frame and filter it: :attr:`last_ft_trace`."""
         if self._ft_filter is None:
             return None
         self._read_ft_stream(self._last_limits)
-        contacts, readings, limits = zip(*self._ft_blocks)
-        counts = [len(block) for block in contacts]
-        contact, reading = np.concatenate(contacts), np.concatenate(readings)
-        limits = np.repeat(np.array(limits, dtype=float), counts, axis=0)
+        counts, rots, levers, limits = zip(*self._ft_blocks)
         self._ft_blocks = []
+        force, torque = self._ft_samples(sum(counts))
+        rot = np.repeat(np.array(rots).reshape(-1, 3, 3), counts, axis=0)
+        lever = np.repeat(np.array(levers), counts, axis=0)
+        weight = self._plug_weight * rot[:, 2, :]  # the tare: the plug's weight in the sensor frame
+        f = np.einsum("kij,kj->ki", rot, weight - force)
+        t = np.einsum("kij,kj->ki", rot, np.cross(self._plug_com_from_ft, weight) - torque) + np.cross(lever, f)
+        contact = np.hstack([f, t])
+        reading = self._ft_filter.response(contact, self._ft_step_start)
+        limits = np.repeat(np.array(limits, dtype=float), counts, axis=0)
         self.last_ft_trace = FTTrace(contact, reading, limits, self.config.scene.timestep)
         return self.last_ft_trace
 
@@ -612,6 +628,8 @@ class InsertionSim:
         if not isinstance(command, HybridCommand):
             raise TypeError(f"command must be a HybridCommand, got {type(command).__name__}")
         command, bounds, lead_force = self._shape_command(command)
+        if self._ft_filter is not None:
+            self._ft_step_start = self._ft_filter.value
         if self.config.backend == "actuator":
             stats = self._step_actuator(command, bounds, lead_force)
         else:

@@ -146,6 +146,29 @@ def env_versions(records: Iterable[dict]) -> str:
     return ", ".join(versions) or "not recorded"
 
 
+#: The first env version whose ``info["cycle_time"]`` is the paper's (to the success condition).
+PAPER_CYCLE_TIME_VERSION = 2
+
+
+def version_of(env_id: str | None) -> int | None:
+    """The ``-vN`` number of an env id (``None`` for a missing or unversioned id)."""
+    if not env_id or "-v" not in env_id:
+        return None
+    tail = env_id.rsplit("-v", 1)[-1]
+    return int(tail) if tail.isdigit() else None
+
+
+def old_cycle_time_note(records: Iterable[dict]) -> list[str]:
+    """A note when any record ran on envs older than v2, whose ``cycle_time`` counted everything."""
+    old = sorted({r["env_id"] for r in records
+                  if (version_of(r.get("env_id")) or PAPER_CYCLE_TIME_VERSION) < PAPER_CYCLE_TIME_VERSION})
+    if not old:
+        return []
+    return [f"Measured on {listed(old, lambda i: f'`{i}`')}: before v2 `cycle_time` ran to the episode end, the "
+            "scripted snap-in and hold after AMP2 included, so a success took longer than AMP2's timeout and "
+            "failing rows can show a shorter Time than succeeding ones.", ""]
+
+
 def train_revs(records: Iterable[dict]) -> str:
     revs = sorted({rev[:7] for r in records for rev in (r.get("train_git_revs") or [])})
     return ", ".join(f"`{rev}`" for rev in revs) if revs else "not recorded (these runs predate `train_git_revs`)"
@@ -198,10 +221,9 @@ def section_table1(results_dir: Path) -> list[str]:
              "Each trained row is evaluated after training on 20 deterministic rollouts without "
              "interventions, on start poses no training episode used. Success: mean ± s.e.m. over seeds "
              "(per seed in brackets). Time: cycle time from the start of the rollout (approach included) "
-             "until success, or the timeout for a failed rollout, as in the paper; here a success takes "
-             "longer than the learned primitive's timeout (the snap-in runs after AMP2), so failing rows "
-             "can show a shorter Time than succeeding ones. \"Time of successes\" averages successful "
-             "rollouts only. Paper columns: the SHaRe-RL paper's Table 1 (real robot, 3 h budget). "
+             "until the success condition, or the horizon for a failed rollout, as in the paper (envs v2 "
+             "and newer; see the note under a profile run on older envs). \"Time of successes\" averages "
+             "successful rollouts only. Paper columns: the SHaRe-RL paper's Table 1 (real robot, 3 h budget). "
              "Env steps to ≥ 95 %: per seed, the first periodic evaluation (10 rollouts) at ≥ 95 % "
              "success (- = never).", "",
              source("table1", data), ""]
@@ -211,6 +233,7 @@ def section_table1(results_dir: Path) -> list[str]:
         lines += [f"### Profile `{profile}`", "",
                   f"{budget(records)} env steps per learner; seeds {listed(seeds)}; envs {env_versions(records)}; "
                   f"trained from commits: {train_revs(records)}.", ""]
+        lines += old_cycle_time_note(records)
         lines += md_table(TABLE1_HEADER, table1_rows(records, paper, rows_cfg))
         for filename, alt in ((f"table1_curves_{profile}.png", "learning curves"),
                               (f"occupancy_{profile}.png", "occupancy of the training steps"),
@@ -267,38 +290,116 @@ def section_generalization(results_dir: Path) -> list[str]:
     return lines
 
 
+def percent(value: float | None, digits: int = 0) -> str:
+    return num(None if value is None else 100 * value, digits)
+
+
 def section_operators(results_dir: Path) -> list[str]:
     data = load("operators", results_dir)
-    rows = [[f"`{r['name']}`", r["env_id"], f"`{r['limiter']}`", r["episodes"], num(100 * r["success_rate"], 0),
-             num(r["cycle_time_s"], 2), num(r["cycle_time_all_s"], 2),
+    rows = [[f"`{r['name']}`" + (" (privileged)" if r.get("privileged") else ""), r["env_id"], f"`{r['limiter']}`",
+             r["episodes"], percent(r["success_rate"]), num(r["cycle_time_s"], 2), num(r["cycle_time_all_s"], 2),
+             num(r.get("full_cycle_time_s"), 2),
              listed(f"{k} {v}" for k, v in sorted(r["failures"].items())) or "-",
-             num(100 * r["paper_success_rate"], 0), num(r["paper_cycle_time_s"], 1)]
+             percent(r["paper_success_rate"]), num(r["paper_cycle_time_s"], 1)]
             for r in data["records"]]
+    notes = [f"`{r['name']}`: {r['note']}." for r in data["records"] if r.get("note")]
     return (["## Operators", "",
-             "The scripted expert (the Human row), uniform random actions, and the expert collecting demos "
-             "under the adaptive and the reference-error limits. Time of successes averages successful "
-             "rollouts; Time, all counts timeouts at their end.", "", source("operators", data), ""]
+             "The scripted expert (the Human row), uniform random actions, the privileged oracle and the expert "
+             "collecting demos under the adaptive and the reference-error limits. Time: the paper's cycle time, "
+             "from the rollout start (approach included) to the success condition, a failure counting the "
+             "horizon; Time of successes averages successful rollouts, Time, all every rollout. Full time "
+             "(successes) adds what runs after the success condition (the scripted snap-in and hold). The "
+             "privileged oracle reads the true plug pose: the sim's floor, never a learned row.", "",
+             source("operators", data), ""]
+            + old_cycle_time_note(data["records"])
             + md_table(("Operator", "Env", "Limiter", "Episodes", "Success [%]", "Time of successes [s]",
-                        "Time, all [s]", "Failures", "Paper success [%]", "Paper time [s]"), rows))
+                        "Time, all [s]", "Full time, successes [s]", "Failures", "Paper success [%]",
+                        "Paper time [s]"), rows)
+            + ([" ".join(notes), ""] if notes else []))
 
 
 def section_collision(results_dir: Path) -> list[str]:
     data = load("collision_test", results_dir)
     ref = data.get("paper_ur3e", {})
     rows = [[f"`{r['limiter']}`", "on" if r["sensor_noise"] else "off", f"`{r['wrist']}`", num(r["force_lag_tau_s"], 2),
-             num(r["steady_state_N"], 2), num(r["settle_time_s"], 3), num(r["mean_error_N"], 4), num(r["std_error_N"], 3)]
+             num(r["steady_state_N"], 2), num(r["settle_time_s"], 3), num(r["mean_error_N"], 4), num(r["std_error_N"], 3),
+             num(r.get("peak_N"), 1), num(r.get("peak_contact_N"), 1)]
             for r in data["records"]]
     first = data["records"][0]
+    bandwidth = first.get("ft_bandwidth_hz")
+    stream = (f"Peak: the largest |F/T reading| on z over the run, every 500 Hz sample of the sensor stream "
+              f"({num(bandwidth, 0)} Hz low-pass, noise-free); peak contact: the same for the unfiltered "
+              "contact wrench. " if bandwidth else "")
     return (["## Collision test", "",
              f"A {num(first['command_N'], 0)} N command into a rigid stop with F_max {num(first['f_max_N'], 0)} N "
              f"and F* {num(first['f_star_N'], 0)} N. Settle time: from first contact until the 50 ms moving "
-             "average stays within F* ± 1 N (- = never settles); errors are of (F - F*) after settling. "
+             "average stays within F* ± 1 N (- = never settles); errors are of (F - F*) after settling. " + stream +
              f"Paper, real UR3e: settle time {num(ref.get('settle_time_s'), 3)} s, mean error "
              f"{num(ref.get('mean_error_N'), 3)} N, std {num(ref.get('std_error_N'), 2)} N.", "",
              source("collision_test", data), ""]
             + md_table(("Limiter", "Sensor noise", "Wrist", "Force lag τ [s]", "Steady state [N]",
-                        "Settle time [s]", "Mean error [N]", "Std error [N]"), rows)
+                        "Settle time [s]", "Mean error [N]", "Std error [N]", "Peak [N]", "Peak contact [N]"), rows)
             + figure(results_dir, "collision_test.png", "collision test"))
+
+
+AXES = ("x", "y", "z", "a", "b", "c")
+
+
+def axes_text(values: dict | None, axes: Sequence[str], digits: int = 1) -> str:
+    """``v_x / v_y / v_z`` of a per-axis dict (``-`` for a missing or infinite value)."""
+    values = values or {}
+    return " / ".join(num(values.get(a), digits) for a in axes)
+
+
+def absent(title: str, name: str, command: str) -> list[str]:
+    return [f"## {title}", "", f"`{name}.json` is not committed yet; `{command}` writes it.", ""]
+
+
+def section_force_safety(results_dir: Path) -> list[str]:
+    if not (results_dir / "force_safety.json").is_file():
+        return absent("Force safety", "force_safety", "python -m benchmarks.force_safety")
+    data = load("force_safety", results_dir)
+    window = data.get("sustained_window_s")
+    rows = [[r["env_id"], f"`{r['policy']}`", r["steps"], axes_text(r["peak_N"], AXES[:3]),
+             axes_text(r["peak_N"], AXES[3:], 2), axes_text(r["sustained_excess_N"], AXES[:3], 2),
+             axes_text(r["sustained_excess_N"], AXES[3:], 3), mark(r.get("target_applies")),
+             mark(r.get("meets_target")) if r.get("target_applies") else "-", r["sim_unstable"]]
+            for r in sorted(data["records"], key=lambda r: (r["env_id"], r["policy"]))]
+    return (["## Force safety", "",
+             "Adversarial soak (`python -m benchmarks.force_safety`): random, saturating and sign-flipping "
+             "actions on every newest env id with its own physics, the F/T reading of every 500 Hz sample "
+             "during the learned part (AMP2 in the AMP envs, the whole episode in 6-DoF envs) against the active "
+             f"limits. Peak: max |reading| per axis. Sustained excess: the largest {num(window, 1)} s mean of "
+             "|reading| - active limit per axis (≤ 0: the limit held on average; - = no samples). Target, "
+             "during AMP2 under the adaptive limiter (the AMP envs): no sustained excess above 1 N (0.1 Nm) "
+             "and no peak above f_max (30 N, 10 Nm); the 6-DoF envs are recorded for comparison. Unstable: "
+             "episodes whose physics blew up.", "", source("force_safety", data), ""]
+            + md_table(("Env", "Policy", "Steps", "Peak x / y / z [N]", "Peak a / b / c [Nm]",
+                        "Sustained excess x / y / z [N]", "Sustained excess a / b / c [Nm]", "Target applies",
+                        "Meets target", "Unstable episodes"), rows))
+
+
+def section_interventions(results_dir: Path) -> list[str]:
+    if not (results_dir / "interventions.json").is_file():
+        return absent("Interventions over training", "interventions", "python -m benchmarks.interventions")
+    data = load("interventions", results_dir)
+    falls = data.get("falls", {})
+    rows = []
+    for seed, runs in sorted(group(data["records"], "seed").items()):
+        runs = sorted(runs, key=lambda r: r["env_steps"])
+        first, last = runs[0], runs[-1]
+        rows.append([seed, first.get("env_id") or "-", mark(first.get("finished")), len(runs),
+                     f"{steps_k(first['env_steps'])} – {steps_k(last['env_steps'])}",
+                     num(first["intervention_rate"], 2), num(last["intervention_rate"], 2),
+                     mark(falls.get(str(seed))), percent(first["eval_success_rate"]), percent(last["eval_success_rate"])])
+    return (["## Interventions over training", "",
+             f"SHaRe-RL's training intervention rate (profile `{data.get('profile', '-')}`): per evaluation "
+             "window, the fraction of training steps the corrective operator drove since the previous "
+             "evaluation, next to that evaluation's deterministic success. Falls: the last window's rate "
+             "is below the first's.", "", source("interventions", data), ""]
+            + md_table(("Seed", "Env", "Finished", "Windows", "Env steps", "First rate", "Last rate", "Falls",
+                        "First eval success [%]", "Last eval success [%]"), rows)
+            + figure(results_dir, "interventions.png", "intervention rate and evaluation success over training"))
 
 
 def section_throughput(results_dir: Path) -> list[str]:
@@ -489,7 +590,8 @@ def section_faults(results_dir: Path) -> list[str]:
             + md_table(("Case", "Trials", "Recovered", "Detected", "Lost transitions", "Message"), rows))
 
 
-SECTIONS = (section_table1, section_generalization, section_operators, section_collision, section_throughput,
+SECTIONS = (section_table1, section_generalization, section_operators, section_collision, section_force_safety,
+            section_interventions, section_throughput,
             section_encoder_probe, section_classifier, section_variants, section_cycle_time, section_temperature,
             section_policy_gain, section_quick_learning, section_faults)
 

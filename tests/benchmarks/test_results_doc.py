@@ -66,3 +66,49 @@ def test_faults_table_lists_every_case_with_its_message(tmp_path):
         assert f"| {results_doc.md_text(record['case'])} | {record['trials']} | {record['recovered']} |" in section
     assert "<run>" not in section and "&lt;run&gt;" in section
     assert results_doc.md_text("a | b <c>") == "a \\| b &lt;c&gt;"
+
+
+def _write(folder, name: str, records: list[dict], **extra) -> None:
+    (folder / f"{name}.json").write_text(json.dumps({"git_rev": "abc", **extra, "records": records}))
+
+
+def test_force_safety_and_interventions_sections_follow_their_files(tmp_path):
+    """Without the files the doc says how to make them; with them each has a section built from the data."""
+    results = tmp_path / "results"
+    shutil.copytree(results_doc.RESULTS_DIR, results)
+    for name in ("force_safety", "interventions"):
+        (results / f"{name}.json").unlink(missing_ok=True)
+    text = results_doc.render_results(results)
+    assert "`force_safety.json` is not committed yet" in text and "`interventions.json` is not committed yet" in text
+    axes = dict(zip("xyzabc", (1.5, 2.5, 27.25, 0.125, 0.25, 0.375)))
+    excess = dict(zip("xyzabc", (-4.0, -4.0, 0.5, -0.4, -0.4, float("-inf"))))
+    _write(results, "force_safety", [{"env_id": "ShareRL/HanDD-AMP-v2", "policy": "random", "steps": 10000,
+                                      "peak_N": axes, "sustained_excess_N": excess, "target_applies": True,
+                                      "meets_target": True, "sim_unstable": 0}], sustained_window_s=0.1)
+    _write(results, "interventions", [
+        {"seed": 0, "env_id": "ShareRL/HanDD-AMP-v2", "finished": True, "env_steps": steps, "intervention_rate": rate,
+         "eval_success_rate": success} for steps, rate, success in ((2000, 0.61, 0.2), (20000, 0.07, 1.0))],
+        profile="paper", falls={"0": True})
+    text = results_doc.render_results(results)
+    force = text[text.index("## Force safety"):text.index("## Interventions over training")]
+    assert "| ShareRL/HanDD-AMP-v2 | `random` | 10000 | 1.5 / 2.5 / 27.2 | 0.12 / 0.25 / 0.38 |" in force
+    assert "| -4.00 / -4.00 / 0.50 | -0.400 / -0.400 / - | ✓ | ✓ | 0 |" in force
+    assert f"({results_doc.LINK}force_safety.json)" in force
+    interventions = text[text.index("## Interventions over training"):]
+    assert "| 0 | ShareRL/HanDD-AMP-v2 | ✓ | 2 | 2k – 20k | 0.61 | 0.07 | ✓ | 20 | 100 |" in interventions
+    assert f"({results_doc.LINK}interventions.json)" in interventions
+
+
+def test_operators_section_marks_the_privileged_row_and_old_cycle_times(tmp_path):
+    results = tmp_path / "results"
+    shutil.copytree(results_doc.RESULTS_DIR, results)
+    row = {"name": "oracle", "env_id": "ShareRL/HanDD-AMP-v1", "limiter": "adaptive", "episodes": 2,
+           "privileged": True, "note": "privileged, never a learned row", "success_rate": 1.0, "cycle_time_s": 3.25,
+           "cycle_time_all_s": 3.25, "full_cycle_time_s": 6.9, "failures": {}, "paper_success_rate": None,
+           "paper_cycle_time_s": None}
+    _write(results, "operators", [row])
+    section = results_doc.render_results(results)
+    section = section[section.index("## Operators"):section.index("## Collision test")]
+    assert "| `oracle` (privileged) | ShareRL/HanDD-AMP-v1 | `adaptive` | 2 | 100 | 3.25 | 3.25 | 6.90 | - | - | - |" in section
+    assert "before v2 `cycle_time` ran to the episode end" in section
+    assert "`oracle`: privileged, never a learned row." in section

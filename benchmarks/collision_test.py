@@ -17,7 +17,9 @@ Impact: ``peak_N``, the largest |F/T reading| on z over the whole run, taken fro
 sample of the sensor stream (``sim.last_ft_trace.reading``: the noise-free reading through the
 sensor's 200 Hz low-pass, ``SimConfig.ft_bandwidth_hz``), and ``peak_contact_N``, the same for the
 unfiltered contact wrench (``.contact``); both for every limiter, so the impact the 100 Hz samples
-above miss is on record.
+above miss is on record. The POSITION target is interpolated at 10 mm/s
+(``SimConfig.position_speed_limit``), as a robot's interpolator moves it; stepped (v1) the plug met
+the stop at ~120 mm/s.
 
     python benchmarks/collision_test.py            # writes results/collision_test.{json,png}
 """

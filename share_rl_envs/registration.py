@@ -92,6 +92,7 @@ VARIANTS = (
 _V1_KWARGS = MappingProxyType({
     "ft_bandwidth_hz": None,
     "force_speed_limit": None,
+    "position_speed_limit": None,
     "bounded_velocity_lead": False,
     "level_on_approach": False,
     "paper_cycle_time": False,
@@ -105,8 +106,8 @@ VERSIONS = (
     Version(2, "the paper's cycle time (info['cycle_time'] ends at the success condition, a failure counts the "
                "horizon; info['full_cycle_time'] has everything); contact forces bounded at impact: the F/T "
                "reading is a 500 Hz stream through a 200 Hz low-pass, FORCE axes move at most 10 mm/s in free "
-               "space, velocity targets lead by at most the contact force, MP1 levels a and b as in the "
-               "paper's MP-Net"),
+               "space, position targets are interpolated at 10 mm/s, velocity targets lead by at most the "
+               "contact force, MP1 levels a and b as in the paper's MP-Net"),
 )
 NEWEST_VERSION = VERSIONS[-1].number
 

@@ -39,7 +39,7 @@ def test_newest_ids_keep_their_published_kwargs() -> None:
         "ShareRL/Wide-6DoF-v2": {"connector": "wide"}, "ShareRL/TwinKey-6DoF-v2": {"connector": "twin_key"},
     }
     assert {row.id: row.kwargs for row in TABLE if row.is_newest} == expected
-    v1 = {"ft_bandwidth_hz": None, "force_speed_limit": None, "bounded_velocity_lead": False,
+    v1 = {"ft_bandwidth_hz": None, "force_speed_limit": None, "position_speed_limit": None, "bounded_velocity_lead": False,
           "level_on_approach": False, "paper_cycle_time": False}
     assert {row.id: row.kwargs for row in TABLE if row.version.number == 1}["ShareRL/Wide-AMP-v1"] == {
         "connector": "wide", **v1}

@@ -264,6 +264,60 @@ def impedance_wrench(
     )
 
 
+class PositionReference:
+    """Rate-limited targets of POSITION axes: the reference moves toward the setpoint at a bounded speed.
+
+    A robot does not step its position target: an interpolator moves it (UR's ``servoL``/``moveL``
+    take a speed). Stepped, a 10 mm target error under a 30 N free-space limit drives the wrist
+    into a stop at ~120 mm/s; interpolated, at the speed limit. Holding (setpoint = pose) and the
+    static force against a stop (the reference reaches the setpoint) are unchanged. Python
+    scalars, like :class:`VelocityReference`: it runs every limiter tick.
+    """
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the references; each POSITION axis restarts from the pose on the next update."""
+        self._ref = [0.0] * 6
+        self._active = [False] * 6
+
+    @property
+    def active(self) -> bool:
+        """Whether any axis was interpolated at the last update."""
+        return any(self._active)
+
+    def update(
+        self,
+        pose6: Sequence[float],
+        modes: Sequence[int],
+        setpoint: Sequence[float],
+        dt: float,
+        speed: Sequence[float],
+    ) -> list[float]:
+        """Advance the references by at most ``speed * dt`` toward the setpoints; return them (a new list).
+
+        Axes not in POSITION mode, or with an infinite speed, return their setpoint unchanged.
+
+        :param pose6: current pose, 6 values (starts a reference that was not active).
+        :param modes: :class:`AxisMode` per axis.
+        :param setpoint: the commanded setpoints.
+        :param dt: time advanced, s.
+        :param speed: speed limit per axis (m/s, rad/s), ``inf`` = no limit.
+        """
+        out = [float(v) for v in setpoint]
+        for i in range(6):
+            if modes[i] != AxisMode.POSITION or speed[i] == float("inf"):
+                self._active[i] = False
+                continue
+            ref = self._ref[i] if self._active[i] else float(pose6[i])
+            step = float(speed[i]) * dt
+            ref += min(max(out[i] - ref, -step), step)
+            self._ref[i], self._active[i] = ref, True
+            out[i] = ref
+        return out
+
+
 def speed_limited_force(
     command: HybridCommand, speed_limit: Sequence[float]
 ) -> tuple[HybridCommand, np.ndarray, np.ndarray]:

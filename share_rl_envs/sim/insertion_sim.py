@@ -43,6 +43,8 @@ FORCE axes (``SimConfig.force_speed_limit``) move at a speed limit in free space
 and push with their setpoint in contact, as a UR force mode does
 (:func:`~share_rl_envs.core.controller.speed_limited_force`); ``None`` restores
 v1's pure force law, whose free-space speed is ``f / kd_force`` (120 mm/s at 30 N).
+Translational POSITION targets are interpolated at ``SimConfig.position_speed_limit``
+(:class:`~share_rl_envs.core.controller.PositionReference`) instead of stepped.
 """
 
 from __future__ import annotations
@@ -59,6 +61,7 @@ from share_rl_envs.core.controller import (
     ControllerGains,
     FirstOrderLag,
     HybridCommand,
+    PositionReference,
     RobotState,
     TaskFrameController,
     VelocityReference,
@@ -97,6 +100,8 @@ DEFAULT_FT_BANDWIDTH_HZ = 200.0
 #: Free-space speed of FORCE axes (m/s on x, y, z; rad/s on a, b, c). 10 mm/s is MP1's approach
 #: speed: a force push meets the housing no faster than the paper's own approach does.
 DEFAULT_FORCE_SPEED_LIMIT = (0.01,) * 3 + (0.2,) * 3
+#: Speed at which translational POSITION targets are interpolated, m/s (the same approach speed).
+DEFAULT_POSITION_SPEED_LIMIT = 0.01
 #: Speeds beyond these are treated as a physics blow-up (m/s, rad/s).
 UNSTABLE_SPEED = (5.0, 50.0)
 
@@ -123,6 +128,9 @@ class SimConfig:
         of this bandwidth (Hz); ``None`` = v1's instantaneous reading at the limiter ticks.
     :param force_speed_limit: free-space speed of FORCE axes, 6 values (m/s, rad/s); ``None`` = v1's
         pure force law.
+    :param position_speed_limit: translational POSITION targets move toward their setpoint at most
+        this fast (m/s; :class:`~share_rl_envs.core.controller.PositionReference`); ``None`` = v1's
+        stepped targets (a 10 mm step drove the wrist into a stop at ~120 mm/s: 161 N).
     :param bounded_velocity_lead: the virtual target of a VELOCITY axis leads the pose by at most the
         contact limit's force over the stiffness (``CONTACT_WRENCH / kp``: 2 mm, 0.025 rad), so a
         blocked axis pushes with at most the contact force and a reversed command acts at once;
@@ -143,6 +151,7 @@ class SimConfig:
     require_in_slot: bool = True
     ft_bandwidth_hz: float | None = DEFAULT_FT_BANDWIDTH_HZ
     force_speed_limit: tuple | None = DEFAULT_FORCE_SPEED_LIMIT
+    position_speed_limit: float | None = DEFAULT_POSITION_SPEED_LIMIT
     bounded_velocity_lead: bool = True
 
     def __post_init__(self) -> None:
@@ -176,6 +185,11 @@ class SimConfig:
             if limit.shape != (6,) or not np.all(np.isfinite(limit)) or np.any(limit <= 0):
                 raise ValueError(f"force_speed_limit must be 6 speeds > 0 (m/s, rad/s) or None (v1's pure force law), "
                                  f"got {self.force_speed_limit!r}")
+        if self.position_speed_limit is not None and not (
+                isinstance(self.position_speed_limit, (int, float)) and np.isfinite(self.position_speed_limit)
+                and self.position_speed_limit > 0):
+            raise ValueError(f"position_speed_limit must be a speed > 0 (m/s) or None (v1's stepped targets), "
+                             f"got {self.position_speed_limit!r}")
         if not isinstance(self.bounded_velocity_lead, (bool, np.bool_)):
             raise ValueError(f"bounded_velocity_lead must be True or False, got {self.bounded_velocity_lead!r}")
 
@@ -269,6 +283,9 @@ class InsertionSim:
         self.sensor = FTSensorModel(cfg.sensor_noise, seed=seed)
         self.lag = FirstOrderLag(cfg.force_lag_tau, cfg.scene.timestep)
         self.velocity_reference = VelocityReference()
+        self.position_reference = PositionReference()
+        limit = np.inf if cfg.position_speed_limit is None else float(cfg.position_speed_limit)
+        self._position_speed = [limit] * 3 + [np.inf] * 3  # translations only
         m = self.model
         wrist_joint = m.joint("wrist").id  # ids only: MuJoCo's named views do not pickle
         self._qpos_adr = int(m.jnt_qposadr[wrist_joint])
@@ -344,6 +361,7 @@ class InsertionSim:
         self.limiter.reset()
         self.lag.reset(np.zeros(6))
         self.velocity_reference.reset()
+        self.position_reference.reset()
         self.sensor.reset(seed)
         self.time_steps = 0
         self._last_limits = self._hardware_limit.copy()
@@ -359,6 +377,7 @@ class InsertionSim:
             "limiter_setting": copy.deepcopy(self._limiter_setting),
             "lag": copy.deepcopy(self.lag),
             "velocity_reference": copy.deepcopy(self.velocity_reference),
+            "position_reference": copy.deepcopy(self.position_reference),
             "sensor": copy.deepcopy(self.sensor),
             "time_steps": self.time_steps,
             "last_limits": self._last_limits.copy(),
@@ -374,6 +393,7 @@ class InsertionSim:
         self._limiter_setting = copy.deepcopy(snapshot["limiter_setting"])
         self.lag = copy.deepcopy(snapshot["lag"])
         self.velocity_reference = copy.deepcopy(snapshot["velocity_reference"])
+        self.position_reference = copy.deepcopy(snapshot["position_reference"])
         self.sensor = copy.deepcopy(snapshot["sensor"])
         self.time_steps = snapshot["time_steps"]
         self._last_limits = snapshot["last_limits"].copy()
@@ -684,6 +704,8 @@ class InsertionSim:
         pos_axes = [i for i in range(6) if modes[i] == AxisMode.POSITION]
         vel_axes = [i for i in range(6) if modes[i] == AxisMode.VELOCITY]
         rot_pos_axes = [i for i in pos_axes if i >= 3]
+        move_axes = [i for i in pos_axes if self._position_speed[i] != np.inf]
+        pref, speed = self.position_reference, self._position_speed
         tick_dt = cfg.limiter_dt
         # Midpoint of the virtual target over a tick (matches the per-step python reference on average).
         vel_mid_offset = [v * (tick_dt - cfg.scene.timestep) / 2 for v in setpoint]
@@ -717,6 +739,10 @@ class InsertionSim:
                 mujoco.mju_quat2Vel(err_rot, q_err, 1.0)
                 for i in rot_pos_axes:
                     ctrl[i] = length[i] + float(err_rot[i - 3])
+            if move_axes or pref.active:
+                interpolated = pref.update(length, modes, setpoint, tick_dt, speed)
+                for i in move_axes:
+                    ctrl[i] = interpolated[i]
             if e_max is not None:
                 for i in pos_axes:
                     ctrl[i] = length[i] + min(max(ctrl[i] - length[i], -e_max[i]), e_max[i])
@@ -778,10 +804,14 @@ class InsertionSim:
             mujoco.mj_step1(m, d)
             self._read_ft_stream(limits)
             state = self.robot_state()
+            interpolated = self.position_reference.update(state.pose6, mode, setpoint, cfg.scene.timestep,
+                                                          self._position_speed)
+            step_command = command if interpolated == setpoint.tolist() else HybridCommand(
+                command.modes, interpolated, command.target_quat)
             ref = self.velocity_reference.update(
                 state.pose6, mode, setpoint, cfg.scene.timestep, np.minimum(limits, lead_force) / self._kp_safe
             )
-            raw = self.controller.compute(state, command, error_clip=e_max, velocity_reference=ref)
+            raw = self.controller.compute(state, step_command, error_clip=e_max, velocity_reference=ref)
             if bounds is not None:
                 raw = np.clip(raw, bounds[0], bounds[1])
             if i % cfg.tick_substeps == 0:

@@ -74,7 +74,8 @@ class HanDDAMPEnv(InsertionEnv):
     `success_classifier`, `max_episode_steps`, `reset_noise_scale` (1 = paper), `render_mode`,
     `render_size`, `require_in_slot` (`False` = v0's success check), `ft_bandwidth_hz` (Hz; `None`
     = v1's instantaneous reading at the 100 Hz limiter ticks), `force_speed_limit` (m/s; `None` =
-    v1's pure force law), `bounded_velocity_lead` (`False` = v1's lead), `level_on_approach`
+    v1's pure force law), `position_speed_limit` (m/s; `None` = v1's stepped position targets),
+    `bounded_velocity_lead` (`False` = v1's lead), `level_on_approach`
     (`False` = v1's MP1, which keeps the reset tilt), `paper_cycle_time` (`False` = v1's
     `cycle_time`, everything up to the episode end). The arguments of an older version together
     give its behaviour and warn (`OutdatedEnvWarning`).
@@ -88,7 +89,8 @@ class HanDDAMPEnv(InsertionEnv):
       Still made, and warns naming v2.
     - v2: the paper's cycle time (to the success condition; a failure counts the horizon), and
       contact forces bounded at impact: a 500 Hz F/T stream through a 200 Hz low-pass, FORCE axes
-      at most 10 mm/s in free space (a -50 N push met the housing with 143 N, now 13 N), velocity
+      at most 10 mm/s in free space (a -50 N push met the housing with 143 N, now 13 N), position
+      targets interpolated at 10 mm/s (a 10 mm target step hit a stop with 161 N, now 12 N), velocity
       targets lead by at most the contact force, MP1 levels a and b (v1 rotated a plug resting on
       a corner at AMP2's start: 74 N on TwinKey).
     """

@@ -32,6 +32,7 @@ from share_rl_envs.sim.connectors import CONNECTORS, get_connector
 from share_rl_envs.sim.insertion_sim import (
     DEFAULT_FORCE_SPEED_LIMIT,
     DEFAULT_FT_BANDWIDTH_HZ,
+    DEFAULT_POSITION_SPEED_LIMIT,
     LIMITERS,
     InsertionSim,
     SimConfig,
@@ -105,6 +106,7 @@ class InsertionEnv(gym.Env, EzPickle):
         require_in_slot: bool = True,
         ft_bandwidth_hz: float | None = DEFAULT_FT_BANDWIDTH_HZ,
         force_speed_limit: float | None = DEFAULT_FORCE_SPEED_LIMIT[0],
+        position_speed_limit: float | None = DEFAULT_POSITION_SPEED_LIMIT,
         bounded_velocity_lead: bool = True,
         level_on_approach: bool = True,
         paper_cycle_time: bool = True,
@@ -117,8 +119,8 @@ class InsertionEnv(gym.Env, EzPickle):
             success_classifier=success_classifier, max_episode_steps=max_episode_steps,
             reset_noise_scale=reset_noise_scale, render_mode=render_mode, render_size=render_size,
             require_in_slot=require_in_slot, ft_bandwidth_hz=ft_bandwidth_hz, force_speed_limit=force_speed_limit,
-            bounded_velocity_lead=bounded_velocity_lead, level_on_approach=level_on_approach,
-            paper_cycle_time=paper_cycle_time,
+            position_speed_limit=position_speed_limit, bounded_velocity_lead=bounded_velocity_lead,
+            level_on_approach=level_on_approach, paper_cycle_time=paper_cycle_time,
         )
         if unknown:
             valid = parameter_names(InsertionEnv.__init__)
@@ -144,6 +146,9 @@ class InsertionEnv(gym.Env, EzPickle):
             check_real(ft_bandwidth_hz, "ft_bandwidth_hz", 0.0, low_open=True, hint="Hz; None = v1's instantaneous reading")
         if force_speed_limit is not None:
             check_real(force_speed_limit, "force_speed_limit", 0.0, low_open=True, hint="m/s; None = v1's pure force law")
+        if position_speed_limit is not None:
+            check_real(position_speed_limit, "position_speed_limit", 0.0, low_open=True,
+                       hint="m/s; None = v1's stepped position targets")
         bounded_velocity_lead = check_bool(bounded_velocity_lead, "bounded_velocity_lead")
         level_on_approach = check_bool(level_on_approach, "level_on_approach")
         self.paper_cycle_time = check_bool(paper_cycle_time, "paper_cycle_time")
@@ -175,12 +180,13 @@ class InsertionEnv(gym.Env, EzPickle):
                 require_in_slot=require_in_slot,
                 ft_bandwidth_hz=None if ft_bandwidth_hz is None else float(ft_bandwidth_hz),
                 force_speed_limit=speed_limit,
+                position_speed_limit=None if position_speed_limit is None else float(position_speed_limit),
                 bounded_velocity_lead=bounded_velocity_lead,
             )
         )
         warn_if_outdated(type(self), spec.name, self.vision, {
             "require_in_slot": require_in_slot, "ft_bandwidth_hz": ft_bandwidth_hz, "force_speed_limit": force_speed_limit,
-            "bounded_velocity_lead": bounded_velocity_lead, "level_on_approach": level_on_approach,
+            "position_speed_limit": position_speed_limit, "bounded_velocity_lead": bounded_velocity_lead, "level_on_approach": level_on_approach,
             "paper_cycle_time": self.paper_cycle_time,
         })
         self.action_spec = self._make_action_spec()

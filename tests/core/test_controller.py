@@ -263,3 +263,21 @@ def test_speed_limited_force_moves_at_the_limit_toward_the_force_and_bounds_the_
     np.testing.assert_array_equal(upper, (np.inf, 3.0, np.inf, np.inf, np.inf, 0.0))
     with pytest.raises(ValueError, match="speed_limit must be >= 0"):
         speed_limited_force(command, (-1.0,) * 6)
+
+
+def test_position_reference_moves_at_the_speed_limit_and_then_holds_the_setpoint() -> None:
+    from share_rl_envs.core.controller import PositionReference
+
+    P, V = AxisMode.POSITION, AxisMode.VELOCITY
+    ref = PositionReference()
+    speed = [0.01, 0.01, 0.01, float("inf"), float("inf"), float("inf")]
+    modes, setpoint = (P, P, V, P, P, P), [0.003, -0.001, 0.5, 0.2, 0.0, 0.0]
+    pose = [0.0] * 6
+    out = ref.update(pose, modes, setpoint, 0.1, speed)
+    assert out[0] == pytest.approx(0.001) and out[1] == pytest.approx(-0.001)  # 1 mm per 0.1 s; y arrives
+    assert out[2] == 0.5 and out[3] == 0.2  # VELOCITY and unlimited axes pass their setpoint
+    for _ in range(3):
+        out = ref.update(pose, modes, setpoint, 0.1, speed)
+    assert out[0] == pytest.approx(0.003) and ref.active  # arrived; holds the setpoint from now on
+    out = ref.update(pose, (V,) * 6, setpoint, 0.1, speed)
+    assert not ref.active  # left POSITION mode: the next entry starts from the pose again

@@ -10,7 +10,8 @@ from share_rl_envs.sim.insertion_sim import DEFAULT_FORCE_SPEED_LIMIT, Insertion
 
 from .conftest import F, P, V
 
-V1_PHYSICS = {"ft_bandwidth_hz": None, "force_speed_limit": None, "bounded_velocity_lead": False}
+V1_PHYSICS = {"ft_bandwidth_hz": None, "force_speed_limit": None, "position_speed_limit": None,
+              "bounded_velocity_lead": False}
 TURN = np.pi / 2  # the plug lies across the slot: the housing's top face is a rigid stop
 
 
@@ -24,7 +25,8 @@ def impact_peak(**config) -> float:
 
 def test_a_force_push_meets_the_housing_gently_in_v2_and_not_in_v1() -> None:
     assert impact_peak() < 30.0  # f_max: measured 12.7 N
-    assert impact_peak(**V1_PHYSICS) > 100.0  # measured 142.7 N: 30 N accelerate the wrist to 120 mm/s
+    # v1's pure force law, measured with v2's 500 Hz stream (v1's 100 Hz ticks can miss a 2 ms peak)
+    assert impact_peak(force_speed_limit=None) > 100.0  # 30 N accelerate the wrist to 120 mm/s
 
 
 def test_a_force_axis_moves_at_its_speed_limit_in_free_space_and_pushes_with_its_setpoint_in_contact() -> None:
@@ -76,7 +78,21 @@ def test_v1_physics_has_no_stream() -> None:
 
 
 @pytest.mark.parametrize("bad", [{"ft_bandwidth_hz": 0.0}, {"force_speed_limit": (0.01,) * 5},
-                                 {"force_speed_limit": (0.0,) * 6}, {"bounded_velocity_lead": "yes"}])
+                                 {"force_speed_limit": (0.0,) * 6}, {"position_speed_limit": 0.0},
+                                 {"bounded_velocity_lead": "yes"}])
 def test_bad_force_model_settings_are_rejected(bad) -> None:
     with pytest.raises(ValueError, match=next(iter(bad))):
         SimConfig(**bad)
+
+
+def position_impact_peak(**config) -> float:
+    """Peak contact force on z of a POSITION target 8 mm below a rigid stop 2 mm away (the collision test)."""
+    sim = InsertionSim(SimConfig(**config))
+    sim.reset((0.0, 0.0, 2e-3), (0.0, 0.0, TURN))
+    command = HybridCommand((P, P, P, P, P, P), (0, 0, -8e-3, 0, 0, TURN))
+    return max(sim.step(command).max_abs_contact[2] for _ in range(15))
+
+
+def test_a_position_move_into_a_stop_is_interpolated_in_v2_and_stepped_in_v1() -> None:
+    assert position_impact_peak() < 30.0  # measured 12.5 N: the target moves at 10 mm/s
+    assert position_impact_peak(position_speed_limit=None) > 100.0  # 30 N drive the wrist to ~120 mm/s

@@ -89,6 +89,17 @@ def soak(env_id: str, policy: str, steps: int, seed: int = 0) -> dict:
         raise ValueError(f"{env_id} has no streamed F/T reading (ft_bandwidth_hz=None); soak a v2 or newer id")
     rng = np.random.default_rng(seed)
     adversary = Adversary(policy, env.action_space.shape[0], rng)
+    # The env step that ends AMP2 also runs the snap-in and hold (one sim.step each), and each overwrites
+    # sim.last_ft_trace: record every control step's trace; AMP2's is the first of its env step.
+    traces: list = []
+    sim_step = sim.step
+
+    def recording_step(command):
+        stats = sim_step(command)
+        traces.append(sim.last_ft_trace)
+        return stats
+
+    sim.step = recording_step
     structured = env.unwrapped.action_spec.dim < 6
     window = int(round(SUSTAINED_WINDOW_S / sim.config.scene.timestep))
     peak, peak_contact = np.zeros(6), np.zeros(6)
@@ -101,18 +112,16 @@ def soak(env_id: str, policy: str, steps: int, seed: int = 0) -> dict:
     done_steps = 0
     while done_steps < steps:
         learned = not structured or env.unwrapped.runner.current == "AMP2_insert"
+        traces.clear()
         _, _, terminated, truncated, info = env.step(adversary())
         done_steps += 1
-        trace = sim.last_ft_trace
-        # In AMP envs the step that ends AMP2 also runs the snap-in (MP3/MP4/MP5): only its first
-        # ctrl_dt of samples belong to AMP2.
-        n = sim.config.substeps if structured else len(trace.reading)
+        trace = traces[0] if traces else None  # the learned primitive's control step
         if learned and trace is not None:
-            reading, limits = np.abs(trace.reading[:n]), trace.limits[:n]
+            reading = np.abs(trace.reading)
             np.maximum(peak, reading.max(axis=0), out=peak)
-            np.maximum(peak_contact, np.abs(trace.contact[:n]).max(axis=0), out=peak_contact)
-            episode_excess.append(reading - limits)
-            samples += n
+            np.maximum(peak_contact, np.abs(trace.contact).max(axis=0), out=peak_contact)
+            episode_excess.append(reading - trace.limits)
+            samples += len(reading)
         if terminated or truncated:
             episodes += 1
             unstable += int(bool(info.get("sim_unstable")))

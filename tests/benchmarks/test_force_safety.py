@@ -1,4 +1,4 @@
-"""Review of env v2 (7936341, 0c43c41, e6e77bd): regressions found in review."""
+"""benchmarks/force_safety.py: what the soak counts (only the learned primitive's own F/T samples) and its window maths."""
 
 from __future__ import annotations
 
@@ -51,3 +51,11 @@ def test_force_safety_counts_only_amp2_samples(monkeypatch) -> None:
     record = force_safety.soak("ShareRL/HanDD-AMP-v2", "random", steps=40)
     assert record["outcomes"].get("latched", 0) >= 1  # the exit step (AMP2 + snap-in + hold) was soaked
     assert max(record["peak_N"].values()) < POISON, "samples of the snap-in/hold were counted as AMP2's"
+
+
+def test_sustained_excess_is_the_largest_window_mean() -> None:
+    excess = np.zeros((10, 6))
+    excess[3:6, 2] = 3.0  # 3 samples at 3 N over the limit
+    got = force_safety.sustained_excess(excess, window=5)
+    assert got[2] == 9.0 / 5 and got[0] == 0.0
+    assert np.all(force_safety.sustained_excess(excess[:4], window=5) == -np.inf)

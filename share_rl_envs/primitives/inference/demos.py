@@ -10,9 +10,13 @@ Two sources:
 * :func:`demos_from_episodes` / :func:`demos_from_dataset` read recorded episodes (Minari datasets
   written by :mod:`share_rl_envs.hil`, keyboard or SpaceMouse teleop). Their observations hold the
   twist and the F/T reading; the pose is there only with ``pose_in_state="all"``. Otherwise it is
-  **derived**: the twist is integrated backwards from the seated pose where a successful episode
-  ends (the plug latched at full depth, on the slot axis). That costs a successful episode and
-  ~0.1-0.3 mm of drift; see ``docs/mpnet_inference.md``.
+  **derived**: z from the dense reward every step's info records (minus the height above the seat),
+  the other axes by integrating the executed velocity commands backwards from the seated pose where a
+  successful episode ends (the plug latched at full depth, on the slot axis). The wrist follows its
+  velocity commands within ~20 ms, so rotations come out within ~1.3 deg (median 0.5 deg, measured on
+  20 person demos per connector); where contact blocks a commanded motion the derived x, y drift, by
+  up to ~12 mm (median ~1 mm), which leaves their verdicts (held or learned) unchanged. The sampled twist is no help: at 10 Hz it aliases the contact
+  chatter (errors of 3-5 mm). See ``docs/mpnet_inference.md``.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ class Demo:
     :param success: the episode ended with the plug latched.
     :param dt: control period, s.
     :param seed: reset seed, if known.
-    :param pose_source: ``"sim"`` (privileged), ``"observation"`` or ``"integrated"`` (derived from the twist).
+    :param pose_source: ``"sim"`` (privileged), ``"observation"`` or ``"derived"`` (dense reward and commands).
     :param episode: the recorded episode, when it was recorded here.
     """
 
@@ -180,9 +184,14 @@ def demos_from_episodes(episodes, env: gym.Env) -> list[Demo]:
             twist = state * _OBS_TO_SI
             if not success:
                 raise InferenceError(f"episode {i} (seed {seed}) did not succeed and its observations hold no pose: "
-                                     "the pose is integrated backwards from the seated pose of a latched plug, so "
+                                     "the pose is derived backwards from the seated pose of a latched plug, so "
                                      "pass only successful episodes, or record with pose_in_state='all'")
-            pose, source = integrate_pose(twist, dt, seated=np.array([0.0, 0.0, -depth, 0.0, 0.0, 0.0])), "integrated"
+            pose = integrate_commands(command, dt, seated=np.array([0.0, 0.0, -depth, 0.0, 0.0, 0.0]))
+            height = _info_column(ep, "reward_dense")
+            if height is not None:  # the dense reward is minus the height above the seat, in cm
+                pose[1:, 2] = -depth - height[1:] / 100.0
+                pose[0, 2] = pose[1, 2] - dt * command[0, 2]  # the reset info carries no reward; free space
+            source = "derived"
         else:
             raise InferenceError(f"episode {i}: state rows of {state.shape[1]} values; expected the 6-DoF env's "
                                  "twist (6) or pose and twist (12, pose_in_state='all')")
@@ -197,14 +206,22 @@ def _episode_success(ep) -> bool:
     return bool(infos[-1]["is_success"])
 
 
-def integrate_pose(twist: np.ndarray, dt: float, seated: np.ndarray) -> np.ndarray:
-    """Poses from sampled twists, integrated backwards (trapezoid) from the final pose ``seated``.
+def _info_column(ep, key: str) -> np.ndarray | None:
+    infos = ep.infos
+    if isinstance(infos, dict):
+        return np.asarray(infos[key], float) if key in infos else None
+    if all(key in info for info in infos):
+        return np.array([info[key] for info in infos], float)
+    return None
 
-    Rotations are summed as rotation-vector components, which is exact for one axis at a time and
-    good to a few hundredths of a degree for the tilts here.
+
+def integrate_commands(command: np.ndarray, dt: float, seated: np.ndarray) -> np.ndarray:
+    """Poses from velocity commands, integrated backwards from the final pose ``seated`` (``(T + 1, 6)``).
+
+    Rotations are summed as rotation-vector components, exact for one axis at a time and good to
+    a few hundredths of a degree for the tilts here.
     """
-    twist = np.asarray(twist, float)
-    steps = 0.5 * dt * (twist[1:] + twist[:-1])
+    steps = dt * np.asarray(command, float)
     tail = np.cumsum(steps[::-1], axis=0)[::-1]  # motion from each sample to the end
     return np.vstack([seated - tail, seated])
 

@@ -6,11 +6,13 @@ An axis of a phase is, in this order (every number is a median over the demos un
    in contact that the demos push along without it following (in most steps it moves less than a
    quarter of the command), the reading above the contact threshold and against the command: a
    press on the housing;
-2. **held** (POSITION, setpoint ``None``) when it moved by less than ``motion_tolerance`` in most
-   demos (over the phase's body: its first and last ``trim_steps`` belong to the events around it);
-3. **velocity** (VELOCITY, setpoint = the command) when every demo commanded it steadily (at least
-   ``steady_share`` of its steps within ``steady_band`` of its own median) with the same sign and
-   a spread across demos below ``velocity_spread``;
+2. **held** (POSITION, setpoint ``None``) when in most demos it moved by less than
+   ``motion_tolerance`` (over the phase's body: its first and last ``trim_steps`` belong to the
+   events around it) or was not commanded that far (the slot walls guiding the plug are no choice);
+3. **velocity** (VELOCITY, setpoint = the command) when the demos commanded it steadily (in the median
+   demo at least ``steady_share`` of its steps within ``steady_band`` of its own median), with the
+   same sign in ``velocity_agreement`` of them and a robust spread across demos below
+   ``velocity_spread``;
 4. **position target** (POSITION, setpoint = where the demos ended) on an axis whose absolute value
    the robot knows (``known_axes``: the housing's height and its tilt), when the demos all end there
    (spread below ``target_tolerance`` and below half the spread they started with);
@@ -24,8 +26,9 @@ a target there would be privileged. Pose thresholds are for the known axes only,
 A phase's stop condition is the measurement that changes most cleanly where the next phase starts,
 among F/T readings (x, y, z; above or below) and poses of the known axes (above or below; only on
 an axis the phase moves that way): it must stay on one side in every step of the phase in every
-demo and cross within ``fire_window`` steps of its end in ``fire_share`` of them (in all before
-the next phase ends); the threshold lies halfway, the
+demo (but the last ``smooth_steps`` + 2, where the segmentation blurs the event's timing) and cross
+within ``fire_window`` steps of its end in ``fire_share`` of them (in all before the next phase
+ends); the threshold lies halfway, the
 candidate with the widest gap (in contact-threshold or motion-tolerance units) wins, the
 measurement that defines the event first (the F/T reading for a contact event, the pose for a
 motion event). A phase that
@@ -81,7 +84,8 @@ class InferenceConfig:
     :param min_active_share: an axis is active in a phase when it moved in at least this share of demos.
     :param steady_share: share of a demo's steps within ``steady_band`` of its median command for a steady command.
     :param steady_band: relative band around the median command.
-    :param velocity_spread: largest relative spread of the demos' median commands for one velocity.
+    :param velocity_spread: largest relative spread (robust: MAD) of the demos' median commands for one velocity.
+    :param velocity_agreement: share of the demos whose median command has the common sign, for one velocity.
     :param trim_steps: steps at a phase's start left out of command statistics (the demonstrator's reaction).
     :param fire_window: steps after a phase's end within which its stop condition should fire.
     :param fire_share: share of the demos in which it must fire within ``fire_window`` (all must before the
@@ -105,6 +109,7 @@ class InferenceConfig:
     steady_share: float = 0.6
     steady_band: float = 0.35
     velocity_spread: float = 0.3
+    velocity_agreement: float = 0.8
     trim_steps: int = 1
     fire_window: int = 3
     fire_share: float = 0.8
@@ -203,7 +208,9 @@ def fit_axis(i: int, phase: Phase, demos: list[Demo], cfg: InferenceConfig, cont
         first = start + cfg.trim_steps if stop - start > 2 * cfg.trim_steps else start
         last = stop - cfg.trim_steps if stop - start > 2 * cfg.trim_steps else stop
         pose = demo.pose[first: last + 1, i]  # the phase's body: its edges belong to the events around it
-        moved.append(float(np.max(np.abs(pose - pose[0]))) > tol)
+        commanded_path = float(np.sum(np.abs(demo.command[first:last, i]))) * demo.dt
+        # moved by the demonstrator: a motion the contact caused (the slot walls guiding the plug) is no choice
+        moved.append(float(np.max(np.abs(pose - pose[0]))) > tol and commanded_path > tol)
         starts.append(demo.pose[start, i])
         ends.append(demo.pose[stop, i])
         command = demo.command[first:last, i]
@@ -226,10 +233,14 @@ def fit_axis(i: int, phase: Phase, demos: list[Demo], cfg: InferenceConfig, cont
             f"while the demos pushed ({_fmt(command, i, True)}) and {name} did not follow in "
             f"{np.median(blocked):.0%} of the steps (a press)"))
     if moved_share < cfg.min_active_share:
-        return AxisFit("position", None, note=f"{name}: held (moved less than {_fmt(tol, i)} in {n - sum(moved)} of {n} demos)")
-    sign = np.sign(np.median(medians))
-    cv = float(np.std(medians) / abs(np.mean(medians))) if np.mean(medians) else math.inf
-    if sign and np.all(np.sign(medians) == sign) and cv <= cfg.velocity_spread and np.median(steady) >= cfg.steady_share:
+        return AxisFit("position", None, note=(f"{name}: held (moved less than {_fmt(tol, i)}, or only as the contact "
+                                                f"pushed it, in {n - sum(moved)} of {n} demos)"))
+    centre = float(np.median(medians))
+    sign = np.sign(centre)
+    # robust: a demo or two that did something else (a slow sink instead of a push) do not decide
+    cv = 1.4826 * float(np.median(np.abs(medians - centre))) / abs(centre) if centre else math.inf
+    agree = float(np.mean(np.sign(medians) == sign))
+    if sign and agree >= cfg.velocity_agreement and cv <= cfg.velocity_spread and np.median(steady) >= cfg.steady_share:
         setpoint = _round(float(np.median(medians)), _POSE_STEP[i])
         return AxisFit("velocity", setpoint, kind="velocity", note=(
             f"{name}: velocity {_fmt(setpoint, i, True)} = the demos' median command (per demo "
@@ -295,9 +306,10 @@ def _boundary_candidates(fit: PhaseFit, nxt: Phase, demos: list[Demo], cfg: Infe
             sign = 1.0 if direction == "above" else -1.0  # compare "above" on s, "below" on -s
             for d, start, stop in pairs:
                 s = sign * _signal(demos[d], kind, axis)
-                # the measurements after each step of the phase but the last GUARD ones (the boundary is
-                # known to a step or two), the window in which the condition should fire, and the next phase
-                inside = s[start + 1: max(start + 2, stop + 1 - GUARD)]
+                # the measurements after each step of the phase but the last ones (the boundary is known to a
+                # step or two, and an event may show up to a smoothing window before the segments say: a
+                # touch, a slip back, a touch again), the window in which it should fire, and the next phase
+                inside = s[start + 1: max(start + 2, stop + 1 - GUARD - cfg.smooth_steps)]
                 window = s[stop + 1 - GUARD: stop + 1 + cfg.fire_window]
                 quiet.append(np.max(inside))
                 fired.append(np.max(window))

@@ -23,6 +23,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "video": ("share_rl_envs.demo", "main", "render a scripted insertion video (privileged controller)"),
     "distributed": ("share_rl_algos.distributed.train", "main", "actor-learner training on Ray"),
     "pretrain-encoder": ("share_rl_algos.vision.pretrain", "main", "pretrain the ResNet-10 image encoder"),
+    "infer-net": ("share_rl_envs.primitives.inference.cli", "main",
+                  "infer an MP-Net from 6-DoF demonstrations and write it as YAML"),
 }
 
 

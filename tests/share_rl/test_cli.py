@@ -51,3 +51,22 @@ def test_console_script_is_declared() -> None:
     config = configparser.ConfigParser()
     config.read(ROOT / "setup.cfg")
     assert "share-rl = share_rl.cli:main" in config["options.entry_points"]["console_scripts"]
+
+
+def test_infer_net_writes_a_net_and_prints_a_one_line_summary(tmp_path, capsys, monkeypatch) -> None:
+    from share_rl_envs.primitives import MPNet
+
+    monkeypatch.setattr(sys, "argv", list(sys.argv))
+    out = tmp_path / "net.yaml"
+    cli.main(["infer-net", "--demos", "5", "--connector", "handd", "--out", str(out)])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("handd_inferred (5 demos): ")
+    net = MPNet.from_yaml(out)
+    assert net.name == "handd_inferred" and len(net.learned) >= 1
+    assert "by the 'person' demonstrator" in out.read_text()
+    with pytest.raises(SystemExit) as exit_:  # never replaces a net without --overwrite
+        cli.main(["infer-net", "--demos", "5", "--out", str(out)])
+    assert exit_.value.code == 2 and "pass --overwrite" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["infer-net", "--dataset", "sharerl/x/demos-v0", "--out", str(tmp_path / "other.yaml")])
+    assert exit_.value.code == 2 and "--dataset needs --root" in capsys.readouterr().err

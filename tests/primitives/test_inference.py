@@ -70,19 +70,30 @@ def _successor(net: MPNet, name: str) -> str:
 
 @pytest.mark.parametrize("connector", CONNECTORS)
 def test_inferred_net_has_the_papers_structure(results, connector) -> None:
-    net = results[connector].net
-    assert len(net.learned) == 1, results[connector].summary
+    _check_structure(results[connector])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [100, 200, 300])
+@pytest.mark.parametrize("connector", CONNECTORS)
+def test_structure_holds_on_other_seeds(connector, seed) -> None:
+    _check_structure(infer_net(record_demos(env_id(connector, "6DoF"), N_DEMOS, "person", seed=seed)))
+
+
+def _check_structure(result) -> None:
+    net = result.net
+    assert len(net.learned) == 1, result.summary
     search = net.primitives[net.learned[0]]
     spec = search.action
     # the search: x, y and c learned under a z push of a few N
-    assert spec.axes == ("x", "y", "c"), results[connector].summary
+    assert spec.axes == ("x", "y", "c"), result.summary
     assert spec.low == tuple(-h for h in spec.high)
     assert 5e-3 <= spec.high[0] <= 25e-3 and 5e-3 <= spec.high[1] <= 25e-3
     assert 0.2 <= spec.high[2] <= 1.0
-    assert search.modes[2] == "force" and -6.0 <= search.setpoint[2] <= -1.0, results[connector].summary
+    assert search.modes[2] == "force" and -6.0 <= search.setpoint[2] <= -1.0, result.summary
     assert search.modes[3:5] == ("position", "position")
     sinks = [c for c in _stops(search, PoseThreshold) if c.axis == "z" and c.direction == "below"]
-    assert sinks and -4e-3 <= sinks[0].value <= -0.3e-3, results[connector].summary
+    assert sinks and -4e-3 <= sinks[0].value <= -0.3e-3, result.summary
     limits = _stops(search, TimeLimit)
     assert limits and 2.0 <= limits[0].seconds <= 15.0
     # the approach: free space, z down, ends on contact
@@ -94,7 +105,7 @@ def test_inferred_net_has_the_papers_structure(results, connector) -> None:
     assert all(approach.modes[i] == "position" and approach.setpoint[i] is None for i in (0, 1, 5))
     touch = [c for c in _stops(approach, ForceThreshold) if c.axis == "z" and c.direction == "above"]
     near_top = [c for c in _stops(approach, PoseThreshold) if c.axis == "z" and abs(c.value) <= 2e-3]
-    assert (touch and 1.0 <= touch[0].threshold <= 5.0) or near_top, results[connector].summary
+    assert (touch and 1.0 <= touch[0].threshold <= 5.0) or near_top, result.summary
     # every primitive before the approach stays in free space too (e.g. levelling a and b)
     name = net.start
     while name != before[0]:
@@ -103,7 +114,7 @@ def test_inferred_net_has_the_papers_structure(results, connector) -> None:
     # what follows success: z goes on down and the net ends when the plug latches
     after = net.primitives[_successor(net, search.name)]
     z_down = (after.modes[2] == "velocity" and after.setpoint[2] < 0) or (after.modes[2] == "force" and after.setpoint[2] < 0)
-    assert z_down and after.action is None, results[connector].summary
+    assert z_down and after.action is None, result.summary
     assert _stops(after, Success) and net.transitions[after.name]["latched"] in net.terminal
 
 

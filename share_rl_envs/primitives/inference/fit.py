@@ -395,8 +395,8 @@ def _fit_boundary(fit: PhaseFit, nxt: Phase, demos: list[Demo], cfg: InferenceCo
         others = ", ".join(f"{c.kind} {AXIS_NAMES[c.axis]} {c.direction} (gap {c.score:.1f})" for c in candidates[1:3])
         fit.stops.append(StopFit(condition, (
             f"{outcome}: {what} {best.direction} {best.threshold * scale:.1f} {unit}, halfway between "
-            f"{best.lo * scale:.1f} {unit} (the {'highest' if best.direction == 'above' else 'lowest'} value inside "
-            f"the phase, every demo) and {best.hi * scale:.1f} {unit} (reached within {cfg.fire_window} steps of "
+            f"{best.lo * scale:.1f} {unit} (the {'highest' if best.direction == 'above' else 'lowest'} value in "
+            f"every demo's phase but its last {GUARD + cfg.smooth_steps} steps) and {best.hi * scale:.1f} {unit} (reached within {cfg.fire_window} steps of "
             f"the phase's end by {cfg.fire_share:.0%} of the demos, by all in the next phase)" + (f"; runners-up: {others}" if others else ""))))
         if fit.learned_axes:
             fit.stops[-1] = StopFit(_any_of_learned(condition, outcome), fit.stops[-1].note + (

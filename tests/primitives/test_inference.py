@@ -20,6 +20,7 @@ to any net), 20 per connector as in the paper. Tolerances of the structure test,
 from __future__ import annotations
 
 import math
+import pickle
 
 import gymnasium as gym
 import numpy as np
@@ -153,6 +154,21 @@ def test_inferred_net_inserts_in_the_amp_env(results) -> None:
             outcomes.append(info["outcome"])
         env.close()
         assert outcomes.count("latched") >= 4, (connector, outcomes)
+
+
+def test_inferred_net_env_times_out_and_pickles(results) -> None:
+    net = results["handd"].net
+    env = InferredNetEnv(net=net, connector="handd", vision=False)
+    limit = next(c.seconds for c in net.primitives[net.learned[0]].stop if isinstance(c, TimeLimit))
+    env.reset(seed=1)
+    steps, done = 0, False
+    while not done:
+        _, _, terminated, truncated, info = env.step(np.zeros(3, np.float32))
+        steps, done = steps + 1, terminated or truncated
+    assert truncated and not terminated and info["outcome"] == "timeout"
+    assert steps == round(limit / 0.1)
+    assert pickle.loads(pickle.dumps(env)).net == net
+    env.close()
 
 
 def test_episodes_without_pose_give_the_same_structure(demos) -> None:

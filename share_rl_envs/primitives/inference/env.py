@@ -21,6 +21,7 @@ from gymnasium.utils import EzPickle
 
 from share_rl_envs.primitives import MPNet, MPNetRunner, NetSpecError
 from share_rl_envs.primitives.primitive import ActionSpec
+from share_rl_envs.primitives.stop_conditions import TimeLimit
 from share_rl_envs.tasks.handd_amp import HanDDAMPEnv
 
 ENTRY_POINT = "share_rl_envs.primitives.inference.env:InferredNetEnv"
@@ -58,3 +59,13 @@ class InferredNetEnv(HanDDAMPEnv):
 
     def _make_action_spec(self) -> ActionSpec:
         return self._given_net.action_spec
+
+    def _horizon(self) -> float:
+        """The learned primitive's own time limit ends a rollout (the base env's failure cycle time uses it).
+
+        Overrides the hand-written net's AMP2 limit (9 s) with the net's; only an env core that calls
+        ``_horizon`` uses it.
+        """
+        limits = [c.seconds for c in self.net.primitives[self.net.learned[0]].stop if isinstance(c, TimeLimit)]
+        steps = self.max_episode_steps * self.sim.config.ctrl_dt
+        return min([steps, *limits])

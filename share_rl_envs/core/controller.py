@@ -333,19 +333,19 @@ def speed_limited_force(
     :param command: hybrid command; axes in other modes pass unchanged.
     :param speed_limit: free-space speed per axis (m/s, rad/s), shape ``(6,)``, ``>= 0``.
     :returns: ``(converted command, lower, upper)``: per-axis wrench bounds to apply to the law's
-        output (``-inf``/``inf`` on unbounded sides). A zero force setpoint gives bounds ``[0, 0]``:
-        the axis is free.
+        output (``-inf``/``inf`` on unbounded sides). An axis with a zero force setpoint stays a FORCE
+        axis (pure damping, ``-kd_force * v``: compliant, no push to limit).
     """
     limit = _vector(speed_limit, "speed_limit", 6)
     if np.any(limit < 0):
         raise ValueError(f"speed_limit must be >= 0, got {limit}")
     modes = command.mode_array
-    force = modes == AxisMode.FORCE
     f = np.asarray(command.setpoint, dtype=float)
+    force = (modes == AxisMode.FORCE) & (f != 0.0)
     lower = np.where(force & (f <= 0), f, -np.inf)
     upper = np.where(force & (f >= 0), f, np.inf)
     setpoint = np.where(force, np.sign(f) * limit, f)
-    new_modes = tuple(AxisMode.VELOCITY if m == AxisMode.FORCE else AxisMode(m) for m in modes)
+    new_modes = tuple(AxisMode.VELOCITY if pushed else AxisMode(m) for m, pushed in zip(modes, force))
     converted = HybridCommand(new_modes, setpoint, command.target_quat)
     return converted, lower, upper
 

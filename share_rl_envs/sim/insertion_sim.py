@@ -400,6 +400,7 @@ class InsertionSim:
         self._ft_filter = copy.deepcopy(snapshot["ft_filter"])
         self._ft_unread = snapshot["ft_unread"]
         self._ft_blocks = []
+        self.last_ft_trace = None
 
     # ------------------------------------------------------------------ measurements
 
@@ -488,7 +489,8 @@ class InsertionSim:
 
         The samples are in the sensor frame; the task-frame map (orientation, tare, lever) is taken
         at the read: over one limiter tick (10 ms) the plug turns by at most 0.0075 rad at AMP2's
-        top yaw rate, a < 1 % error. Being linear, the map is applied once, to the block's weighted
+        top yaw rate, a < 1 % error (a contact that spins the plug faster, 1.9 rad/s measured in
+        review, gave up to 4 %). Being linear, the map is applied once, to the block's weighted
         sum (:meth:`FTLowPass.block_weights`); :meth:`_close_ft_trace` later maps every sample.
 
         :param limits: the wrench limits in force while the samples were taken (kept for the trace).
@@ -679,7 +681,7 @@ class InsertionSim:
         lead = [contact[i] if m == AxisMode.VELOCITY else np.inf for i, m in enumerate(command.modes)]
         if cfg.force_speed_limit is None or AxisMode.FORCE not in command.modes:
             return command, None, lead
-        force_axes = [i for i, m in enumerate(command.modes) if m == AxisMode.FORCE]
+        force_axes = [i for i, m in enumerate(command.modes) if m == AxisMode.FORCE and command.setpoint[i] != 0.0]
         converted, lower, upper = speed_limited_force(command, cfg.force_speed_limit)
         for i in force_axes:
             lead[i] = abs(float(command.setpoint[i]))

@@ -334,8 +334,11 @@ class InsertionEnv(gym.Env, EzPickle):
             return self.full_cycle_time
         if success and self._condition_time is not None:
             return float(self._condition_time - self._rollout_start)
-        horizon = self.max_episode_steps * self.sim.config.ctrl_dt
-        return float(self._learned_start - self._rollout_start + horizon)
+        return float(self._learned_start - self._rollout_start + self._horizon())
+
+    def _horizon(self) -> float:
+        """Longest duration of the learned part, s (the episode's step limit)."""
+        return self.max_episode_steps * self.sim.config.ctrl_dt
 
     @property
     def full_cycle_time(self) -> float:

@@ -257,10 +257,10 @@ def test_speed_limited_force_moves_at_the_limit_toward_the_force_and_bounds_the_
     command = HybridCommand((V, F, F, P, P, F), (0.01, 3.0, -2.0, 0.1, 0.0, 0.0))
     limit = (0.01, 0.02, 0.03, 0.1, 0.2, 0.3)
     converted, lower, upper = speed_limited_force(command, limit)
-    assert converted.modes == (V, V, V, P, P, V)
+    assert converted.modes == (V, V, V, P, P, F)  # a zero-force axis stays a (damped, compliant) FORCE axis
     np.testing.assert_allclose(converted.setpoint, (0.01, 0.02, -0.03, 0.1, 0.0, 0.0))
-    np.testing.assert_array_equal(lower, (-np.inf, -np.inf, -2.0, -np.inf, -np.inf, 0.0))
-    np.testing.assert_array_equal(upper, (np.inf, 3.0, np.inf, np.inf, np.inf, 0.0))
+    np.testing.assert_array_equal(lower, (-np.inf, -np.inf, -2.0, -np.inf, -np.inf, -np.inf))
+    np.testing.assert_array_equal(upper, (np.inf, 3.0, np.inf, np.inf, np.inf, np.inf))
     with pytest.raises(ValueError, match="speed_limit must be >= 0"):
         speed_limited_force(command, (-1.0,) * 6)
 

@@ -27,9 +27,11 @@ class PeriodicEval(BaseCallback):
     """
 
     def __init__(self, name: str, eval_env: gym.Env, every: int, episodes: int, seed: int,
-                 metrics: TaskMetricsCallback, history: list, wall_offset: float) -> None:
+                 metrics: TaskMetricsCallback, history: list, wall_offset: float,
+                 stop_at_success: float | None = None) -> None:
         super().__init__()
         self.name, self.eval_env, self.every, self.episodes, self.seed = name, eval_env, every, episodes, seed
+        self.stop_at_success = stop_at_success
         self.metrics, self.history = metrics, history
         self.start = time.perf_counter() - wall_offset
         self.interventions = self.steps = 0
@@ -60,6 +62,9 @@ class PeriodicEval(BaseCallback):
               f"({self.episodes} rollouts), cycle {result['cycle_time_s']:.1f} s | training: success {train} "
               f"of {result['train_episodes']} episodes, interventions {100 * result['intervention_rate']:.0f} % of steps | "
               f"wall {result['wall_time_s']:.0f} s, peak RSS {result['peak_rss_mb']:.0f} MB", flush=True)
+        if self.stop_at_success is not None and result["success_rate"] >= self.stop_at_success:
+            print(f"[{self.name}] reached {100 * self.stop_at_success:.0f} % success: training stops", flush=True)
+            return False
         return True
 
 

@@ -27,6 +27,8 @@ class Profile:
     :param generalization_episodes: rollouts per unseen connector (SHaRe-RL rows only).
     :param wall_budget_s: also stop training after this much wall-clock time (evaluations included);
         ``None`` = env steps only. For comparisons at equal wall time on this machine.
+    :param stop_at_success: also stop training at the first evaluation whose success rate reaches this
+        (``None`` = never): time-to-target measurements (``benchmarks/learning_speed.py``).
     """
 
     name: str
@@ -37,6 +39,7 @@ class Profile:
     checkpoint_every: int = 1000
     generalization_episodes: int = 20
     wall_budget_s: float | None = None
+    stop_at_success: float | None = None
 
     def __post_init__(self) -> None:
         for key in ("total_steps", "eval_every", "eval_episodes", "final_eval_episodes", "checkpoint_every"):
@@ -44,6 +47,8 @@ class Profile:
                 raise ValueError(f"Profile.{key} must be >= 1, got {getattr(self, key)}")
         if self.wall_budget_s is not None and not self.wall_budget_s > 0:
             raise ValueError(f"Profile.wall_budget_s must be > 0 seconds or None, got {self.wall_budget_s}")
+        if self.stop_at_success is not None and not 0 < self.stop_at_success <= 1:
+            raise ValueError(f"Profile.stop_at_success must be in (0, 1] or None, got {self.stop_at_success}")
 
 
 PROFILES: dict[str, Profile] = {
@@ -56,6 +61,8 @@ PROFILES: dict[str, Profile] = {
     # 2 runs sharing the 2 cores, whatever the env steps.
     "equal-wall": Profile("equal-wall", total_steps=20_000, eval_every=1000, generalization_episodes=0,
                           wall_budget_s=900.0),
+    # Time to 95 % (benchmarks/learning_speed.py): one run alone, evaluated every 500 env steps.
+    "speed": Profile("speed", total_steps=20_000, eval_every=500, generalization_episodes=0, stop_at_success=0.95),
     "tiny": Profile("tiny", total_steps=120, eval_every=60, eval_episodes=1, final_eval_episodes=1,
                     checkpoint_every=60, generalization_episodes=1),
 }

@@ -114,7 +114,7 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     occupancy: list = [tuple(p) for p in state.get("occupancy", [])]
     metrics = TaskMetricsCallback()
     evaluator = PeriodicEval(f"{cfg.row} s{seed}", eval_env, profile.eval_every, profile.eval_episodes, seed,
-                             metrics, history, state.get("wall_time_s", 0.0))
+                             metrics, history, state.get("wall_time_s", 0.0), profile.stop_at_success)
 
     def extra_state() -> dict:
         return {"history": history, "occupancy": occupancy, "wall_time_s": evaluator.wall_time(),
@@ -126,8 +126,10 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     if budget is not None:
         callbacks.append(budget)
     remaining = profile.total_steps - model.num_timesteps
+    reached = (profile.stop_at_success is not None and bool(history)
+               and history[-1]["success_rate"] >= profile.stop_at_success)
     # a resumed run whose budget is spent trains no further (the callback would still let one step through)
-    if remaining > 0 and not (budget is not None and budget.spent()):
+    if remaining > 0 and not reached and not (budget is not None and budget.spent()):
         try:
             model.learn(remaining, callback=callbacks, reset_num_timesteps=False, progress_bar=progress_bar,
                         log_interval=1)

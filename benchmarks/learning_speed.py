@@ -1,0 +1,102 @@
+"""Learning speed: SHaRe-RL (the Table-1 row's settings) to 95 % success, one run alone on the machine.
+
+Each seed trains with the ``speed`` profile (evaluated every 500 env steps on 10 deterministic
+rollouts without interventions; training stops at the first evaluation at >= 95 %), one after the
+other so that each has every core (``--threads``, default: all). Records per seed: ``seed``,
+``threads``, ``env_id``, ``env_steps_to_95``, ``wall_s_to_95`` (training, evaluations and demo
+loading included), ``wall_s_per_1000_steps``, the curve and the commits it trained from. The figure
+puts the success curves next to the committed Table-1 SHaRe-RL runs (``table1.json``, paper
+profile) of the same seeds: success per env step before and now. Target: ``wall_s_to_95`` <= 600 s.
+
+    python -m benchmarks.learning_speed [--seeds 0 1]   # writes results/learning_speed.{json,png}
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+from share_rl.harness.train import clear_run, run, run_dir
+from share_rl.results import RESULTS_DIR, write_results
+
+ROW, PROFILE = "SHaRe-RL", "speed"
+RUN_ROOT = Path("runs") / "learning_speed"
+TARGET_S = 600.0
+
+
+def measure(seed: int, threads: int, root: Path = RUN_ROOT) -> dict:
+    """Train one seed from scratch (its old run folder is cleared) and return its record."""
+    clear_run(run_dir(ROW, seed, PROFILE, root))
+    start = time.perf_counter()
+    result = run(ROW, seed, PROFILE, root=root, threads=threads)
+    total = time.perf_counter() - start
+    steps, wall = result.get("steps_to_95"), result.get("wall_time_to_95_s")
+    return {
+        "row": ROW, "profile": PROFILE, "seed": seed, "threads": threads, "env_id": result.get("env_id"),
+        "env_steps_to_95": steps, "wall_s_to_95": wall,
+        "wall_s_per_1000_steps": 1000.0 * result["wall_time_s"] / max(1, result["env_steps"]),
+        "env_steps": result["env_steps"], "wall_time_s": result["wall_time_s"], "process_wall_s": total,
+        "final_success_rate": result["success_rate"], "meets_target": wall is not None and wall <= TARGET_S,
+        "train_git_revs": result["train_git_revs"],
+        "curve": [{k: h[k] for k in ("env_steps", "success_rate", "wall_time_s", "intervention_rate")}
+                  for h in result["curve"]],
+    }
+
+
+def before_curves(seeds: list[int]) -> dict[int, list[dict]]:
+    """The committed Table-1 SHaRe-RL curves (paper profile) of ``seeds``, for the side-by-side figure."""
+    path = RESULTS_DIR / "table1.json"
+    if not path.is_file():
+        return {}
+    records = json.loads(path.read_text())["records"]
+    return {r["seed"]: r["curve"] for r in records
+            if r.get("row") == ROW and r.get("profile") == "paper" and r["seed"] in seeds and r.get("curve")}
+
+
+def plot(records: list[dict], before: dict, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in records:
+        line, = ax.plot([h["env_steps"] for h in r["curve"]], [h["success_rate"] for h in r["curve"]], "-o", ms=3,
+                        label=f"now ({r['env_id']}), s{r['seed']}")
+        old = before.get(r["seed"])
+        if old:
+            ax.plot([h["env_steps"] for h in old], [h["success_rate"] for h in old], "--", color=line.get_color(),
+                    label=f"table1.json paper profile, s{r['seed']}")
+    ax.axhline(0.95, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("eval success rate")
+    ax.set_title("SHaRe-RL: success per env step, now vs the committed Table-1 runs")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
+    parser.add_argument("--threads", type=int, default=os.cpu_count() or 2)
+    parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
+    args = parser.parse_args()
+    records = []
+    for seed in args.seeds:
+        r = measure(seed, args.threads, args.run_root)
+        records.append(r)
+        print(f"s{seed}: 95 % at {r['env_steps_to_95']} env steps, {r['wall_s_to_95']} s "
+              f"({r['wall_s_per_1000_steps']:.0f} s per 1000 steps)", flush=True)
+    path = write_results("learning_speed", records, target_wall_s_to_95=TARGET_S)
+    plot(records, before_curves(args.seeds), path.with_suffix(".png"))
+    print("wrote", path, "and", path.with_suffix(".png"))
+
+
+if __name__ == "__main__":
+    main()

@@ -164,3 +164,21 @@ def test_checkouts_line_names_each_commit_s_rows_and_the_unrecorded_ones():
     assert table1.checkouts_line(records) == (
         "Trained from commits: `aaaaaaa` SHaRe-RL, Human; `bbbbbbb+dirty` SHaRe-RL; `not recorded` SHaRe-RL_PPO.")
     assert "not recorded (these runs predate" in table1.checkouts_line(records[2:])
+
+
+def test_a_profile_with_a_success_target_stops_at_the_first_evaluation_that_reaches_it(tmp_path, monkeypatch):
+    import share_rl.harness.callbacks as callbacks
+
+    real = callbacks.evaluate
+
+    def succeed(*args, **kwargs):
+        return {**real(*args, **kwargs), "success_rate": 1.0}
+
+    monkeypatch.setattr(callbacks, "evaluate", succeed)
+    monkeypatch.setitem(PROFILES, "tiny-stop", dataclasses.replace(PROFILES["tiny"], name="tiny-stop",
+                                                                   stop_at_success=0.95))
+    result = train.run("SHaRe-RL_no-vision", seed=0, profile="tiny-stop", root=tmp_path, threads=1)
+    assert [h["env_steps"] for h in result["curve"]] == [60]  # stopped at the first evaluation, not at 120
+    assert result["steps_to_95"] == 60
+    with pytest.raises(ValueError, match="stop_at_success"):
+        Profile("bad", total_steps=10, eval_every=5, stop_at_success=1.5)

@@ -56,7 +56,64 @@ class HumanPersona:
 
 
 #: Normalisation of errors when picking "the" axis to move (m for x, y, z; rad for a, b, c).
-_AXIS_SCALE = np.array([1e-3, 1e-3, 1e-3, np.radians(1.0), np.radians(1.0), np.radians(1.0)])
+AXIS_SCALE = np.array([1e-3, 1e-3, 1e-3, np.radians(1.0), np.radians(1.0), np.radians(1.0)])
+
+
+class HumanTraits:
+    """A persona's pauses, mistakes, command noise and reaction delay, applied to one command per step.
+
+    Every scripted human here (:class:`ScriptedOperator`, the inference's ``SpaceMousePerson``) passes what it
+    means to do through this; it owns the randomness and the state these traits need (the commands still on
+    their way, the steps left of a pause or a mistake). Which axes to move (``one_axis_at_a_time``) is the
+    caller's part.
+
+    :param persona: the traits (:class:`HumanPersona`).
+    :param seed: seed of the randomness (pauses, mistakes, noise).
+    """
+
+    def __init__(self, persona: HumanPersona, seed: int | None = None) -> None:
+        self.persona = persona
+        self._rng = np.random.default_rng(seed)
+        self.reset()
+
+    def reset(self, seed: int | None = None) -> None:
+        """A new episode: no command on its way, no pause or mistake under way; re-seeded if ``seed`` is given.
+
+        :param seed: new seed of the randomness, or ``None`` to go on with the current stream.
+        """
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self._delay: deque = deque()
+        self._pause = self._mistake = 0
+
+    def drop_pending(self) -> None:
+        """Forget the commands still on their way (someone who has just taken over has sent none yet)."""
+        self._delay.clear()
+
+    def __call__(self, target: np.ndarray) -> np.ndarray:
+        """The command that reaches the robot this step while the person means ``target``.
+
+        A pause (zero command) or a mistake (the opposite command) may start or go on, relative Gaussian
+        noise is added, and the result arrives ``reaction_delay_steps`` steps late (zeros until then).
+
+        :param target: the intended task-space velocity command (6 values, m/s and rad/s).
+        """
+        p = self.persona
+        if self._pause > 0:
+            self._pause -= 1
+            target = np.zeros(6)
+        elif self._rng.random() < p.pause_prob:
+            self._pause = p.pause_steps
+        if self._mistake > 0:
+            self._mistake -= 1
+            target = -target
+        elif self._rng.random() < p.mistake_prob:
+            self._mistake = p.mistake_steps
+        target = target * (1.0 + p.noise * self._rng.normal(size=6))
+        self._delay.append(target)
+        if len(self._delay) <= p.reaction_delay_steps:
+            return np.zeros(6)
+        return self._delay.popleft()
 
 
 #: Why a corrective operator takes over (see :class:`ScriptedOperator`).
@@ -208,15 +265,12 @@ class ScriptedOperator:
         self.min_correction_steps, self.max_correction_steps = int(min_correction_steps), int(max_correction_steps)
         self.cooldown_steps = int(cooldown_steps)
         self.trigger_counts: dict[str, int] = dict.fromkeys(TRIGGERS, 0)
-        self._rng = np.random.default_rng(seed)
+        self._human = HumanTraits(self.persona, seed)
         self.reset(None)
 
     def reset(self, env, seed: int | None = None) -> None:
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
+        self._human.reset(seed)
         self._guide = guide_for(env) if env is not None else None
-        self._delay: deque = deque()
-        self._pause = self._mistake = 0
         self._axis: int | None = None
         self._step = 0
         self._cooldown = 0
@@ -299,7 +353,7 @@ class ScriptedOperator:
         p = self.persona
         target = self._guide.twist(env)
         if p.one_axis_at_a_time:
-            errors = np.abs(self._guide_error(env)) / _AXIS_SCALE
+            errors = np.abs(self._guide_error(env)) / AXIS_SCALE
             spec_axes = list(env.unwrapped.action_spec.indices)
             if self._axis is None or errors[self._axis] < p.switch_tolerance:
                 candidates = [i for i in spec_axes if errors[i] >= p.switch_tolerance]
@@ -307,21 +361,7 @@ class ScriptedOperator:
             mask = np.ones(6) if self._axis is None else np.eye(6)[self._axis]
             keep = np.array([i not in spec_axes for i in range(6)], dtype=float)  # unlearned axes pass through
             target = target * np.maximum(mask, keep)
-        if self._pause > 0:
-            self._pause -= 1
-            target = np.zeros(6)
-        elif self._rng.random() < p.pause_prob:
-            self._pause = p.pause_steps
-        if self._mistake > 0:
-            self._mistake -= 1
-            target = -target
-        elif self._rng.random() < p.mistake_prob:
-            self._mistake = p.mistake_steps
-        target = target * (1.0 + p.noise * self._rng.normal(size=6))
-        self._delay.append(target)
-        if len(self._delay) <= p.reaction_delay_steps:
-            return np.zeros(6)
-        return self._delay.popleft()
+        return self._human(target)
 
     # ------------------------------------------------------------------ corrections
 
@@ -337,7 +377,7 @@ class ScriptedOperator:
         # start: the episode's step index (0 = its first step) at which the operator's command first runs
         self._correction = {"trigger": trigger, "start": self._step - 1, "steps": 0, "ended": None}
         self.corrections.append(self._correction)
-        self._delay.clear()
+        self._human.drop_pending()
         self._axis = None
 
     def _continue_correction(self, env) -> bool:

@@ -14,17 +14,14 @@ person, stated in :class:`SpaceMousePerson`, and none is fitted to any inferred 
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from share_rl_envs.hil.operators import HumanPersona
+from share_rl_envs.hil.operators import AXIS_SCALE, HumanPersona, HumanTraits
 
 #: Stages of the person's plan, in order.
 STAGES = ("straighten", "down", "search", "push")
-#: How the person compares errors of different axes when choosing the one to move (m and rad).
-_AXIS_SCALE = np.array([1e-3, 1e-3, 1e-3, np.radians(1.0), np.radians(1.0), np.radians(1.0)])
 
 
 @dataclass(frozen=True)
@@ -57,7 +54,8 @@ class SpaceMousePerson:
     (10 mm/s). Gains of 4 /s close a gap in ~0.25 s per e-fold, as quickly as a person follows
     the plug on screen. The persona (:class:`~share_rl_envs.hil.operators.HumanPersona`) adds
     the traits every scripted human here has: reaction delay, command noise, pauses and brief
-    mistakes; its ``one_axis_at_a_time`` and ``switch_tolerance`` (mm and deg) apply to the
+    mistakes (applied by :class:`~share_rl_envs.hil.operators.HumanTraits`, as for the scripted
+    operator); its ``one_axis_at_a_time`` and ``switch_tolerance`` (mm and deg) apply to the
     straighten and search stages. A plug that does not move the way the person pushes it (a
     corner caught on the slot's edge) makes them try another axis after half a second
     (``patience_steps``), as a person tries another direction rather than pushing on.
@@ -100,18 +98,15 @@ class SpaceMouseOperator:
 
     def __init__(self, person: SpaceMousePerson | None = None, seed: int | None = None) -> None:
         self.person = person or SpaceMousePerson()
-        self._rng = np.random.default_rng(seed)
+        self._human = HumanTraits(self.person.persona, seed)
         self.reset(None)
 
     def reset(self, env, seed: int | None = None) -> None:
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
+        self._human.reset(seed)
         self.stage = STAGES[0]
         self._axis: int | None = None
         self._axis_errors: list[float] = []
         self._stuck: dict[int, int] = {}
-        self._delay: deque = deque()
-        self._pause = self._mistake = 0
 
     def act(self, env, obs, policy_action: np.ndarray) -> np.ndarray:
         sim = env.unwrapped.sim
@@ -155,7 +150,7 @@ class SpaceMouseOperator:
         persona = self.person.persona
         if not persona.one_axis_at_a_time:
             return twist
-        errors = np.abs(pose) / _AXIS_SCALE
+        errors = np.abs(pose) / AXIS_SCALE
         self._stuck = {i: n - 1 for i, n in self._stuck.items() if n > 1}
         if self._axis is not None:
             self._axis_errors.append(float(errors[self._axis]))
@@ -173,23 +168,3 @@ class SpaceMouseOperator:
         keep[self._axis] = 1.0
         return twist * keep
 
-    # ------------------------------------------------------------------ the human in between
-
-    def _human(self, target: np.ndarray) -> np.ndarray:
-        """Pauses, mistakes, noise and the reaction delay of :class:`HumanPersona` (as the scripted operator)."""
-        p = self.person.persona
-        if self._pause > 0:
-            self._pause -= 1
-            target = np.zeros(6)
-        elif self._rng.random() < p.pause_prob:
-            self._pause = p.pause_steps
-        if self._mistake > 0:
-            self._mistake -= 1
-            target = -target
-        elif self._rng.random() < p.mistake_prob:
-            self._mistake = p.mistake_steps
-        target = target * (1.0 + p.noise * self._rng.normal(size=6))
-        self._delay.append(target)
-        if len(self._delay) <= p.reaction_delay_steps:
-            return np.zeros(6)
-        return self._delay.popleft()

@@ -4,6 +4,7 @@ policy fails, not when it is slow, and its corrections are short. Run with ``-s`
 from __future__ import annotations
 
 import inspect
+from dataclasses import replace
 from typing import Callable
 
 import gymnasium as gym
@@ -12,7 +13,7 @@ import pytest
 
 import share_rl_envs  # noqa: F401
 from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
-from share_rl_envs.hil.operators import TRIGGERS
+from share_rl_envs.hil.operators import TRIGGERS, HumanPersona, HumanTraits
 from share_rl_envs.registration import env_id
 from share_rl_envs.tasks.oracles import AMPOracle
 
@@ -172,3 +173,36 @@ def test_every_threshold_is_a_documented_keyword() -> None:
     assert len(names) > 10
     for name in names:
         assert f":param {name}:" in doc, name
+
+
+def _traits_out(persona: HumanPersona, steps: int, seed: int = 0) -> list[np.ndarray]:
+    human = HumanTraits(persona, seed)
+    return [human(np.arange(1.0, 7.0) * (k + 1)) for k in range(steps)]
+
+
+def test_human_traits_apply_each_trait_as_documented() -> None:
+    """The one helper every scripted human (ScriptedOperator, SpaceMousePerson) passes its commands through."""
+    target = np.arange(1.0, 7.0)
+    ideal = HumanPersona.ideal()
+    assert all(np.array_equal(out, target * (k + 1)) for k, out in enumerate(_traits_out(ideal, 5)))
+    late = _traits_out(replace(ideal, reaction_delay_steps=2), 4)
+    assert not late[0].any() and not late[1].any()
+    assert np.array_equal(late[2], target) and np.array_equal(late[3], 2 * target)
+    paused = _traits_out(replace(ideal, pause_prob=1.0, pause_steps=2), 6)  # a pause starts after the step
+    assert [bool(out.any()) for out in paused] == [True, False, False, True, False, False]
+    wrong = _traits_out(replace(ideal, mistake_prob=1.0, mistake_steps=1), 4)
+    assert [float(np.sign(out[0])) for out in wrong] == [1.0, -1.0, 1.0, -1.0]
+    noisy = np.array(_traits_out(replace(ideal, noise=0.1), 400)) / (np.arange(1.0, 7.0) * np.arange(1, 401)[:, None])
+    assert abs(noisy.mean() - 1.0) < 0.01 and 0.09 < noisy.std() < 0.11
+
+
+def test_human_traits_reseed_and_drop_pending() -> None:
+    persona = HumanPersona(pause_prob=0.2, mistake_prob=0.2, noise=0.3, reaction_delay_steps=1)
+    human = HumanTraits(persona, seed=3)
+    first = [human(np.arange(1.0, 7.0) * (k + 1)) for k in range(30)]
+    human.reset(3)
+    again = [human(np.arange(1.0, 7.0) * (k + 1)) for k in range(30)]
+    assert all(np.array_equal(a, b) for a, b in zip(first, again))
+    assert all(np.array_equal(a, b) for a, b in zip(first, _traits_out(persona, 30, seed=3)))
+    human.drop_pending()
+    assert not human(np.ones(6)).any(), "a command still on its way is dropped when someone takes over"

@@ -117,7 +117,7 @@ class HumanTraits:
 
 
 #: Why a corrective operator takes over (see :class:`ScriptedOperator`).
-TRIGGERS = ("drift", "workspace", "jam", "no_progress")
+TRIGGERS = ("drift", "workspace", "jam", "no_progress", "hover")
 #: Steps over which the operator judges how fast the plug moves (0.2 s; one step is too short to tell a
 #: contact bounce from a motion).
 _MOTION_STEPS = 2
@@ -169,6 +169,10 @@ class ScriptedOperator:
                   least half the steps (vertical force above ``contact_force``, 0.5 N) and made
                   no progress (below)
     no_progress   no progress over the last ``no_progress_steps`` (30 = 3 s), in contact or not
+    hover         (6-DoF envs only, where the policy commands z) the plug, in free space, has
+                  not gone ``depth_progress`` deeper over the last ``hover_steps`` (15 = 1.5 s):
+                  a robot that should insert and stays up is seen at a glance; in the AMP envs
+                  the MP-Net pushes z, so this cannot happen there
     ============  ============================================================================
 
     *Progress* over a window: the plug went ``depth_progress`` (0.5 mm) deeper, or the alignment
@@ -228,6 +232,7 @@ class ScriptedOperator:
     :param workspace_lookahead_steps: how far ahead, in steps, the plug's position is extrapolated.
     :param jam_steps: window of the jam trigger (in contact, no progress), steps.
     :param no_progress_steps: window of the no-progress trigger, steps.
+    :param hover_steps: window of the hover trigger (6-DoF envs: not descending in free space), steps.
     :param progress_fraction: share of the alignment error that must close over a window to count as progress.
     :param min_progress: smallest closing that counts as progress, m (below it a change is not visible).
     :param max_progress: closing that always counts as progress, m (far from the slot).
@@ -245,7 +250,7 @@ class ScriptedOperator:
     def __init__(self, mode: str = "expert", persona: HumanPersona | None = None, seed: int | None = None, *,
                  reaction_steps: int = 2, drift_steps: int = 10, drift_threshold: float = 3e-3,
                  workspace_margin: float = 5e-3, workspace_lookahead_steps: int = 5, jam_steps: int = 20,
-                 no_progress_steps: int = 30, progress_fraction: float = 0.25, min_progress: float = 0.2e-3,
+                 no_progress_steps: int = 30, hover_steps: int = 15, progress_fraction: float = 0.25, min_progress: float = 0.2e-3,
                  max_progress: float = 1e-3, depth_progress: float = 0.5e-3, contact_force: float = 0.5,
                  handback_lateral: float = 0.3e-3, handback_yaw: float = np.radians(0.5), handback_depth: float = 1e-3,
                  min_correction_steps: int = 3, max_correction_steps: int = 20, cooldown_steps: int = 5) -> None:
@@ -257,6 +262,7 @@ class ScriptedOperator:
         self.drift_threshold = float(drift_threshold)
         self.workspace_margin, self.workspace_lookahead_steps = float(workspace_margin), int(workspace_lookahead_steps)
         self.jam_steps, self.no_progress_steps = int(jam_steps), int(no_progress_steps)
+        self.hover_steps = int(hover_steps)
         self.progress_fraction, self.min_progress = float(progress_fraction), float(min_progress)
         self.max_progress, self.depth_progress = float(max_progress), float(depth_progress)
         self.contact_force = float(contact_force)
@@ -276,7 +282,8 @@ class ScriptedOperator:
         self._cooldown = 0
         self._pending: tuple[str, int] | None = None  # (trigger, steps until the takeover)
         self._correction: dict | None = None
-        self._seen: deque = deque(maxlen=max(self.drift_steps, self.jam_steps, self.no_progress_steps) + 1)
+        self._seen: deque = deque(maxlen=max(self.drift_steps, self.jam_steps, self.no_progress_steps,
+                                             self.hover_steps) + 1)
         self._last_error = self._last_depth = 0.0
         self._positions: deque = deque(maxlen=_MOTION_STEPS + 1)
         self._operator_drove = False
@@ -341,6 +348,10 @@ class ScriptedOperator:
         window = self._window(self.no_progress_steps)
         if window and not self._progressed(window[0], now):
             return "no_progress"
+        window = self._window(self.hover_steps)
+        if (window and self._z_learned(env) and not any(s.contact for s in window)
+                and now.own_depth - window[0].own_depth < self.depth_progress):
+            return "hover"
         return None
 
     @staticmethod
@@ -359,7 +370,9 @@ class ScriptedOperator:
                 candidates = [i for i in spec_axes if errors[i] >= p.switch_tolerance]
                 self._axis = max(candidates, key=lambda i: errors[i]) if candidates else None
             mask = np.ones(6) if self._axis is None else np.eye(6)[self._axis]
-            keep = np.array([i not in spec_axes for i in range(6)], dtype=float)  # unlearned axes pass through
+            # unlearned axes pass through; so does z in a 6-DoF correction: the person keeps the plug at the
+            # hover height (down into the slot once aligned) while aligning one axis at a time
+            keep = np.array([i not in spec_axes or (i == 2 and self.mode == "corrective") for i in range(6)], dtype=float)
             target = target * np.maximum(mask, keep)
         return self._human(target)
 

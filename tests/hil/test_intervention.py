@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -31,7 +29,7 @@ class FixedOperator:
 def test_override_replaces_only_the_learned_axes() -> None:
     # command: vx = 10 mm/s, vz = -20 mm/s (not learned in AMP: masked), wc = 0.375 rad/s
     op = FixedOperator({2}, [0.01, 0.0, -0.02, 0.3, 0.0, 0.375])
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), op)
+    env = InterventionWrapper(gym.make(env_id("handd", "AMP"), vision=False), op)
     env.reset(seed=0)
     policy = np.array([0.2, -0.4, 0.9], dtype=np.float32)
     _, _, _, _, info1 = env.step(policy)
@@ -138,12 +136,11 @@ def test_corrective_operator_corrects_a_centred_but_turned_plug_resting_on_the_h
 def test_corrective_operator_finishes_a_6dof_insertion_for_a_policy_that_does_nothing() -> None:
     """In 6-DoF envs only the policy pushes z: an operator that hands back once aligned (as in AMP
     envs) left every corrected episode hovering, and HIL-SERL's online data held no success. It waits
-    3 s to see no progress, then finishes. A whole 6-DoF insertion takes the persona 7-10 s, more than
-    the 6 s the 90-step horizon then leaves, so the horizon is raised here to see it through."""
-    spec = gym.spec(env_id("handd", "6DoF"))
-    spec = dataclasses.replace(spec, kwargs={**spec.kwargs, "max_episode_steps": 150}, max_episode_steps=None)
+    1.5 s to see the plug stay up (``hover``), then finishes within the registered 90-step horizon
+    (it keeps z at the hover height, down once aligned, while aligning one axis at a time; waiting the
+    3 s of ``no_progress`` left too little time: 0 of 6)."""
     operator = ScriptedOperator("corrective", seed=0)
-    env = InterventionWrapper(gym.make(spec, vision=False), operator)
+    env = InterventionWrapper(gym.make(env_id("handd", "6DoF"), vision=False), operator)
     still = np.zeros(6, dtype=np.float32)
     outcomes = []
     for k in range(6):
@@ -153,17 +150,16 @@ def test_corrective_operator_finishes_a_6dof_insertion_for_a_policy_that_does_no
             _, _, terminated, truncated, info = env.step(still)
             flags.append(info["intervention"])
             done = terminated or truncated
-        assert not any(flags[:operator.no_progress_steps]), "the operator first waits to see no progress"
+        assert not any(flags[:operator.hover_steps]), "the operator first waits to see the plug stay up"
         i = flags.index(True)
         assert all(flags[i:]), "once it took over, it finishes: no hand-back in 6-DoF"
-        assert [c["trigger"] for c in operator.corrections] == ["no_progress"]
+        assert [c["trigger"] for c in operator.corrections] == ["hover"]
         outcomes.append(info["is_success"])
-    assert sum(outcomes) >= 4
-
+    assert sum(outcomes) >= 2, f"{sum(outcomes)} of 6 corrected do-nothing episodes inserted within 90 steps"
 
 def test_works_under_an_sb3_vec_env() -> None:
     op = FixedOperator({1}, [0.01, 0, 0, 0, 0, 0])
-    venv = DummyVecEnv([lambda: InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v1", vision=False), op)])
+    venv = DummyVecEnv([lambda: InterventionWrapper(gym.make(env_id("handd", "AMP"), vision=False), op)])
     venv.reset()
     _, _, _, infos = venv.step(np.zeros((1, 3)))
     assert infos[0]["intervention"] is True

@@ -259,3 +259,55 @@ def test_config_is_checked() -> None:
     with pytest.raises(ValueError, match="unknown axis 'w'"):
         InferenceConfig(known_axes=("w",))
     assert math.isclose(SpaceMousePerson().down_speed, 10e-3)
+
+
+# ---------------------------------------------------------------------- writing and the CLI
+
+def test_write_replaces_atomically(tmp_path, monkeypatch) -> None:
+    from share_rl_envs.primitives.inference.build import InferenceResult
+
+    path = tmp_path / "nets" / "net.yaml"
+    InferenceResult(None, "old: 1\n", "", []).write(path)
+    new = InferenceResult(None, "new: 2\n", "", [])
+
+    def crash(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr("os.replace", crash)
+    with pytest.raises(OSError, match="disk full"):
+        new.write(path)
+    assert path.read_text() == "old: 1\n" and [p.name for p in path.parent.iterdir()] == ["net.yaml"]
+    monkeypatch.undo()
+    assert new.write(path) == path and path.read_text() == "new: 2\n"
+    assert [p.name for p in path.parent.iterdir()] == ["net.yaml"]
+
+
+def _cli_error(capsys, *argv: str) -> str:
+    from share_rl_envs.primitives.inference import cli
+
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(list(argv))
+    assert exit_.value.code == 2
+    return capsys.readouterr().err
+
+
+def test_cli_dataset_id_without_namespace_is_a_clear_error(tmp_path, capsys) -> None:
+    out = str(tmp_path / "net.yaml")
+    err = _cli_error(capsys, "--dataset", "demos-v0", "--root", str(tmp_path), "--out", out)
+    assert "has no namespace" in err and "<namespace>/<name>-v<N>" in err and "--name" in err, err
+    assert "Traceback" not in err
+    # with a name for the net the id is looked up as it is (here: not there)
+    err = _cli_error(capsys, "--dataset", "demos-v0", "--root", str(tmp_path), "--name", "mine", "--out", out)
+    assert "no dataset 'demos-v0'" in err, err
+
+
+def test_cli_refuses_recording_options_with_a_dataset(tmp_path, capsys) -> None:
+    out = str(tmp_path / "net.yaml")
+    dataset = ("--dataset", "sharerl/handd-6dof/demos-v0", "--root", str(tmp_path), "--out", out)
+    err = _cli_error(capsys, *dataset, "--demos", "5")
+    assert "--demos configures recording" in err and "drop --demos" in err, err
+    err = _cli_error(capsys, *dataset, "--seed", "0", "--connector", "wide")
+    assert "--connector, --seed" in err, err
+    err = _cli_error(capsys, "--root", str(tmp_path), "--out", out)
+    assert "drop --root" in err, err
+    assert not (tmp_path / "net.yaml").exists()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import secrets
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,8 +54,21 @@ class InferenceResult:
     contact_threshold: float = 0.0
 
     def write(self, path: str | Path) -> Path:
+        """Write the YAML to ``path`` (parent folders are made) atomically: a partial file never appears.
+
+        :param path: the file; replaced if it exists.
+        """
         path = Path(path)
-        path.write_text(self.yaml)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        # beside the target (same filesystem: the rename is atomic); open() keeps the umask's permissions
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+        try:
+            with open(tmp, "x") as f:
+                f.write(self.yaml)
+            os.replace(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
         return path
 
     @property

@@ -139,12 +139,16 @@ def test_yaml_round_trips_and_explains_its_numbers(results, tmp_path) -> None:
 
 
 def test_inferred_net_inserts_in_the_amp_env(results) -> None:
-    """The env hook runs the inferred net; a privileged controller on its learned axes inserts with it."""
+    """The env hook runs the inferred net; a privileged controller on its learned axes inserts with it, every time.
+
+    Each rollout latched within 19 steps, a third of the learned primitive's 5.9-8.3 s limit (30 of 30 per
+    connector on reset seeds 100-129 when this was written), so all ten here must latch.
+    """
     for connector in CONNECTORS:
         env = InferredNetEnv(net=results[connector].yaml, connector=connector, vision=False)
         assert env.action_space.shape == (3,) and env.unwrapped.action_spec.axes == ("x", "y", "c")
         policy, outcomes = AMPOracle(env), []
-        for seed in range(5):
+        for seed in range(10):
             obs, info = env.reset(seed=100 + seed)
             assert info["primitive"] == results[connector].net.learned[0]
             done = False
@@ -153,7 +157,7 @@ def test_inferred_net_inserts_in_the_amp_env(results) -> None:
                 done = terminated or truncated
             outcomes.append(info["outcome"])
         env.close()
-        assert outcomes.count("latched") >= 4, (connector, outcomes)
+        assert outcomes == ["latched"] * 10, (connector, outcomes)
 
 
 def test_inferred_net_env_times_out_and_pickles(results) -> None:

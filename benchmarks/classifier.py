@@ -24,9 +24,10 @@ from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
 from share_rl_envs.hil.generate import generate, load_classifier_examples
 
 from share_rl.results import write_results
+from share_rl_envs.registration import env_id
 
 ROOT = Path(__file__).resolve().parents[1]
-ENV_ID = "ShareRL/HanDD-AMP-v1"
+ENV_ID = env_id("handd", "AMP")
 
 
 def held_out_frames(episodes: int, seed: int):

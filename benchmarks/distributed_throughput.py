@@ -1,7 +1,7 @@
 """Distributed throughput: env steps/s with 1 vs 2 Ray actors vs SB3's single-process loop, learner
 updates/s while collecting, and the transport's overhead per transition.
 
-Env: the SHaRe-RL training env on ``ShareRL/HanDD-AMP-v1`` without vision (corrective scripted
+Env: the SHaRe-RL training env (the newest HanDD-AMP id) without vision (corrective scripted
 operator in the loop), SHaRe-RL's RLPD learner (share-rl preset, UTD 3, batch 256), one torch thread
 for the learner, one core per actor. Phases:
 
@@ -30,12 +30,15 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
+from share_rl_algos.baselines import env_id as baseline_env_id
 from share_rl_algos.baselines import make_baseline, make_env
 from share_rl_algos.distributed import DistributedTrainer, RolloutActor, connect
 from share_rl_algos.distributed.actor import policy_factory
 from share_rl_algos.distributed.protocol import handshake_info
 
 from share_rl.results import write_results
+
+ENV_ID = baseline_env_id("SHaRe-RL")
 
 BASELINE = "SHaRe-RL"
 NO_TRAINING = 10**9  # learning_starts for collection-only phases
@@ -210,7 +213,7 @@ def main() -> None:
     # judged before the start: the benchmark's own actors raise the load average while it runs
     busy = load_before > 1.0
     note = (f"2 actors collect {two / one:.2f}x the env steps/s of 1 (aim >= 1.7x: {'met' if two / one >= 1.7 else 'missed'}); "
-            f"ShareRL/HanDD-AMP-v1 without vision. This machine has 2 cores shared by the actors and the learner "
+            f"{ENV_ID} without vision. This machine has 2 cores shared by the actors and the learner "
             "(which also stores every transition and, in the train phase, trains).")
     tr1, tr2 = by[("ray", "train", 1)], by[("ray", "train", 2)]
     note += (f" While training (updates='async') the learner takes a core: {tr1['env_steps_per_s']:.0f} vs "
@@ -222,7 +225,7 @@ def main() -> None:
         note += (f" The machine was busy: 1-min load average {load_before:.2f} before this benchmark started (other "
                  f"jobs) and {load_after:.2f} at its end: figures are low and noisy; rerun on an idle machine.")
     print(note)
-    print("wrote", write_results("distributed_throughput", records, note=note, env_id="ShareRL/HanDD-AMP-v1",
+    print("wrote", write_results("distributed_throughput", records, note=note, env_id=ENV_ID,
                                  vision=False, load_average_1min={"before": load_before, "after": load_after}))
 
 

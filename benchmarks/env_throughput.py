@@ -19,8 +19,9 @@ import mujoco
 import numpy as np
 
 from share_rl.results import write_results
+from share_rl_envs.registration import env_id as registered_id
 
-ENV_IDS = ("ShareRL/HanDD-AMP-v1", "ShareRL/HanDD-6DoF-v1")
+ENV_IDS = (registered_id("handd", "AMP"), registered_id("handd", "6DoF"))
 
 
 def single_process(env_id: str, vision: bool, steps: int, seed: int = 0) -> dict:

@@ -21,6 +21,7 @@ import torch as th
 from share_rl.results import RESULTS_DIR, merge_results
 from share_rl.harness.configs import Profile, get_row
 from share_rl.harness.train import train
+from share_rl_algos.baselines import env_id
 
 RUN_ROOT = Path("runs") / "quick_learning"
 
@@ -32,13 +33,15 @@ def run(vision: bool, seed: int, total_steps: int, eval_every: int, eval_episode
     cfg = replace(base, algo_kwargs={**base.algo_kwargs, "bc_coef": bc_coef})
     profile = Profile("quick_learning", total_steps=total_steps, eval_every=eval_every, eval_episodes=eval_episodes,
                       final_eval_episodes=eval_episodes, generalization_episodes=0)
-    folder = RUN_ROOT / f"HanDD-AMP-v1_{'vision' if vision else 'novision'}_bc{bc_coef:g}_s{seed}"
+    name = env_id(base.learner).split("/")[-1]
+    folder = RUN_ROOT / f"{name}_{'vision' if vision else 'novision'}_bc{bc_coef:g}_s{seed}"
     return train(cfg, seed, profile, folder, resume, progress_bar=False)["curve"]
 
 
 def record_curve(vision: bool, seed: int, bc_coef: float, curve: list[dict]) -> Path:
     algo = "SHaRe-RL (RLPD + demos + interventions)" + (f", bc_coef={bc_coef:g}" if bc_coef else ", pure RLPD")
-    records = [{"algo": algo, "env_id": "ShareRL/HanDD-AMP-v1", "vision": vision, "seed": seed, **h} for h in curve]
+    records = [{"algo": algo, "env_id": env_id("SHaRe-RL"), "vision": vision, "seed": seed, **h}
+               for h in curve]
     merge_results("quick_learning", records, lambda r: r["algo"] == algo and r["vision"] == vision and r["seed"] == seed)
     return RESULTS_DIR / "quick_learning.json"
 

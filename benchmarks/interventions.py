@@ -30,7 +30,8 @@ def load_history(folder: Path) -> tuple[list[dict], dict]:
         return record.get("curve", []), record
     state = folder / "state.json"
     if state.is_file():
-        return json.loads(state.read_text()).get("history", []), {}
+        saved = json.loads(state.read_text())
+        return saved.get("history", []), {"train_git_revs": saved.get("git_revs")}
     return [], {}
 
 
@@ -43,7 +44,7 @@ def records_for(profile: str, root: Path) -> list[dict]:
         for h in history:
             records.append({
                 "row": ROW, "profile": profile, "seed": seed, "env_id": result.get("env_id"),
-                "finished": bool(result), "env_steps": h["env_steps"], "intervention_rate": h["intervention_rate"],
+                "finished": "curve" in result, "env_steps": h["env_steps"], "intervention_rate": h["intervention_rate"],
                 "eval_success_rate": h["success_rate"], "train_success_rate": h.get("train_success_rate"),
                 "cycle_time_s": h["cycle_time_s"], "train_git_revs": result.get("train_git_revs"),
             })
@@ -87,8 +88,13 @@ def main() -> None:
         rs = [r["intervention_rate"] for r in records if r["seed"] == seed]
         rates[seed] = (rs[0], rs[-1])
         print(f"s{seed}: intervention rate {rs[0]:.2f} -> {rs[-1]:.2f} over {len(rs)} windows", flush=True)
-    path = write_results("interventions", records, profile=args.profile,
-                         falls={str(s): bool(last < first) for s, (first, last) in rates.items()})
+    # falls: the mean of the second half of the windows is below the first half's (robust to one window)
+    falls = {}
+    for seed in rates:
+        rs = [r["intervention_rate"] for r in records if r["seed"] == seed]
+        half = len(rs) // 2
+        falls[str(seed)] = bool(half and sum(rs[half:]) / len(rs[half:]) < sum(rs[:half]) / half)
+    path = write_results("interventions", records, profile=args.profile, falls=falls)
     plot(records, path.with_suffix(".png"))
     print("wrote", path, "and", path.with_suffix(".png"))
 

@@ -3,8 +3,9 @@
 Each seed trains with the ``speed`` profile (evaluated every 500 env steps on 10 deterministic
 rollouts without interventions; training stops at the first evaluation at >= 95 %), one after the
 other so that each has every core (``--threads``, default: all). Records per seed: ``seed``,
-``threads``, ``env_id``, ``env_steps_to_95``, ``wall_s_to_95`` (training, evaluations and demo
-loading included), ``wall_s_per_1000_steps``, the curve and the commits it trained from. The figure
+``threads``, ``env_id``, ``env_steps_to_95``, ``wall_s_to_95`` (the harness's run clock: training
+and evaluations, from the first env step; building the envs, loading the encoder and the demos come
+before it and are in ``process_wall_s``, with the final evaluation), ``wall_s_per_1000_steps``, the curve and the commits it trained from. The figure
 puts the success curves next to the committed Table-1 SHaRe-RL runs (``table1.json``, paper
 profile) of the same seeds: success per env step before and now. Target: ``wall_s_to_95`` <= 600 s.
 

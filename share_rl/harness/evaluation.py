@@ -40,7 +40,7 @@ def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trac
         u = env.unwrapped
         # a failed rollout counts as timed out (the paper's definition), also when it ended early
         # (left the workspace): otherwise failing fast would look like inserting fast
-        timeout = float(info["cycle_time"]) + u.max_episode_steps * u.sim.config.ctrl_dt
+        timeout = float(info["cycle_time"]) + u.horizon
         done = False
         while not done:
             obs, _, terminated, truncated, info = env.step(policy(obs))

@@ -106,9 +106,10 @@ class HanDDAMPEnv(InsertionEnv):
     def _make_action_spec(self) -> ActionSpec:
         return amp_action_spec(self.net_params)
 
-    def _horizon(self) -> float:
+    @property
+    def horizon(self) -> float:
         """AMP2's own time limit ends a rollout before a longer step limit would."""
-        return min(super()._horizon(), self.net_params.amp_time_limit)
+        return min(super().horizon, self.net_params.amp_time_limit)
 
     def _primitive_name(self) -> str:
         return self.runner.current or ""

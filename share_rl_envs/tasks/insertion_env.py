@@ -334,10 +334,12 @@ class InsertionEnv(gym.Env, EzPickle):
             return self.full_cycle_time
         if success and self._condition_time is not None:
             return float(self._condition_time - self._rollout_start)
-        return float(self._learned_start - self._rollout_start + self._horizon())
+        return float(self._learned_start - self._rollout_start + self.horizon)
 
-    def _horizon(self) -> float:
-        """Longest duration of the learned part, s (the episode's step limit)."""
+    @property
+    def horizon(self) -> float:
+        """Longest duration of the learned part, s (the episode's step limit): a failure's cycle time
+        is the time before it (the approach) plus this."""
         return self.max_episode_steps * self.sim.config.ctrl_dt
 
     @property

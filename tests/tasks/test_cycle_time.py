@@ -57,3 +57,12 @@ def test_the_approach_levels_the_plug_in_v2_and_keeps_the_tilt_in_v1() -> None:
         old = gym.make(env_id("handd", "AMP", version=1), vision=False)
     old.reset(seed=0, options=tilt)
     assert abs(old.unwrapped.sim.tcp_pose6()[3]) > 0.1
+
+
+def test_amp2s_own_time_limit_caps_the_failure_horizon() -> None:
+    """A longer step limit does not lengthen a failure past AMP2's 9 s (its TimeLimit truncates first)."""
+    env = gym.make(env_id("handd", "AMP"), vision=False, max_episode_steps=120)
+    assert env.unwrapped.horizon == env.unwrapped.net_params.amp_time_limit
+    zeros = np.zeros(env.action_space.shape, np.float32)
+    info = rollout(env, lambda: zeros)
+    assert not info["is_success"] and info["cycle_time"] < env.unwrapped.net_params.amp_time_limit + 1.0

@@ -60,12 +60,10 @@ class InferredNetEnv(HanDDAMPEnv):
     def _make_action_spec(self) -> ActionSpec:
         return self._given_net.action_spec
 
-    def _horizon(self) -> float:
-        """The learned primitive's own time limit ends a rollout (the base env's failure cycle time uses it).
-
-        Overrides the hand-written net's AMP2 limit (9 s) with the net's; only an env core that calls
-        ``_horizon`` uses it.
-        """
+    @property
+    def horizon(self) -> float:
+        """The learned primitive's own time limit ends a rollout (the failure cycle time and the harness's
+        evaluation use it); it replaces the hand-written net's AMP2 limit (9 s)."""
         limits = [c.seconds for c in self.net.primitives[self.net.learned[0]].stop if isinstance(c, TimeLimit)]
         steps = self.max_episode_steps * self.sim.config.ctrl_dt
         return min([steps, *limits])

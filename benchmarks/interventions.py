@@ -1,25 +1,26 @@
-"""Interventions fading: SHaRe-RL's training intervention rate against env steps, on the newest env.
+"""Interventions fading: a SHaRe-RL row's training intervention rate against env steps.
 
-Reads the SHaRe-RL runs of one profile (``runs/table1/<profile>/SHaRe-RL/s<seed>/``, trained with
-``share-rl train SHaRe-RL --seed S --profile paper``) and records, per seed and evaluation window, the
-fraction of training steps the corrective operator drove since the last evaluation next to the
-deterministic evaluation's success rate. A run still training contributes the windows its checkpoint
-history holds (``result.json`` once it is done). Writes ``interventions.json`` and ``interventions.png``.
+Reads the runs of one row and profile (``runs/table1/<profile>/<row>/s<seed>/``, trained with
+``share-rl train <row> --seed S --profile paper``) and records, per seed and evaluation window, the
+fraction of training steps the corrective operator drove since the last evaluation, next to the
+deterministic evaluation's success rate, the training episodes' success rate and the temperature
+(``ent_coef``, from ``progress.csv``). A run still training contributes the windows its checkpoint
+history holds (``result.json`` once it is done). Merges the row's records into ``interventions.json``
+and draws ``interventions_<row>.png``.
 
-    python -m benchmarks.interventions --profile paper [--run-root runs/table1]
+    python -m benchmarks.interventions --row SHaRe-RL --profile paper [--run-root runs/table1]
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 from pathlib import Path
 
 
 from share_rl.harness.train import RUN_ROOT, run_dir
-from share_rl.results import write_results
-
-ROW = "SHaRe-RL"
+from share_rl.results import RESULTS_DIR, merge_results
 
 
 def load_history(folder: Path) -> tuple[list[dict], dict]:
@@ -35,18 +36,34 @@ def load_history(folder: Path) -> tuple[list[dict], dict]:
     return [], {}
 
 
-def records_for(profile: str, root: Path) -> list[dict]:
+def temperature(folder: Path) -> list[tuple[int, float]]:
+    """``(env_steps, ent_coef)`` per logged training episode (``progress.csv``); empty when not logged."""
+    path = folder / "progress.csv"
+    if not path.is_file():
+        return []
+    rows = []
+    with path.open() as f:
+        for row in csv.DictReader(f):
+            if row.get("train/ent_coef"):
+                rows.append((int(float(row["time/total_timesteps"])), float(row["train/ent_coef"])))
+    return rows
+
+
+def records_for(row: str, profile: str, root: Path) -> list[dict]:
     records = []
-    base = Path(root) / profile / ROW
+    base = Path(root) / profile / row
     for folder in sorted(base.glob("s*")):
         seed = int(folder.name[1:])
         history, result = load_history(folder)
+        alpha = temperature(folder)
         for h in history:
+            logged = [a for step, a in alpha if step <= h["env_steps"]]
             records.append({
-                "row": ROW, "profile": profile, "seed": seed, "env_id": result.get("env_id"),
+                "row": row, "profile": profile, "seed": seed, "env_id": result.get("env_id"),
                 "finished": "curve" in result, "env_steps": h["env_steps"], "intervention_rate": h["intervention_rate"],
                 "eval_success_rate": h["success_rate"], "train_success_rate": h.get("train_success_rate"),
-                "cycle_time_s": h["cycle_time_s"], "train_git_revs": result.get("train_git_revs"),
+                "cycle_time_s": h["cycle_time_s"], "ent_coef": logged[-1] if logged else None,
+                "train_git_revs": result.get("train_git_revs"),
             })
     return records
 
@@ -57,18 +74,25 @@ def plot(records: list[dict], path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4))
     for seed in sorted({r["seed"] for r in records}):
         rs = [r for r in records if r["seed"] == seed]
         steps = [r["env_steps"] for r in rs]
         line, = ax.plot(steps, [r["intervention_rate"] for r in rs], "-o", ms=3, label=f"intervention rate s{seed}")
         ax.plot(steps, [r["eval_success_rate"] for r in rs], "--", color=line.get_color(), lw=1,
-                label=f"eval success s{seed}")
+                label=f"eval success (deterministic) s{seed}")
+        ax.plot(steps, [r["train_success_rate"] for r in rs], ":", color=line.get_color(), lw=1.5,
+                label=f"training success (stochastic, corrected) s{seed}")
+        ax2.plot(steps, [r["ent_coef"] for r in rs], "-o", ms=3, color=line.get_color(), label=f"s{seed}")
     ax.set_xlabel("env steps")
     ax.set_ylabel("fraction")
     ax.set_ylim(-0.02, 1.02)
-    ax.set_title("SHaRe-RL: operator's share of training steps vs deterministic success")
+    ax.set_title(f"{records[0]['row']}: operator's share of training steps")
     ax.legend(fontsize=7)
+    ax2.set_xlabel("env steps")
+    ax2.set_ylabel("entropy coefficient (temperature)")
+    ax2.set_title("temperature of the training policy")
+    ax2.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -77,12 +101,14 @@ def plot(records: list[dict], path: Path) -> Path:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--row", default="SHaRe-RL")
     parser.add_argument("--profile", default="paper")
     parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
     args = parser.parse_args()
-    records = records_for(args.profile, args.run_root)
+    records = records_for(args.row, args.profile, args.run_root)
     if not records:
-        raise SystemExit(f"no {ROW} runs with evaluations under {run_dir(ROW, 0, args.profile, args.run_root).parent}")
+        raise SystemExit(f"no {args.row} runs with evaluations under "
+                         f"{run_dir(args.row, 0, args.profile, args.run_root).parent}")
     rates = {}
     for seed in sorted({r["seed"] for r in records}):
         rs = [r["intervention_rate"] for r in records if r["seed"] == seed]
@@ -94,9 +120,11 @@ def main() -> None:
         rs = [r["intervention_rate"] for r in records if r["seed"] == seed]
         half = len(rs) // 2
         falls[str(seed)] = bool(half and sum(rs[half:]) / len(rs[half:]) < sum(rs[:half]) / half)
-    path = write_results("interventions", records, profile=args.profile, falls=falls)
-    plot(records, path.with_suffix(".png"))
-    print("wrote", path, "and", path.with_suffix(".png"))
+    for r in records:
+        r["falls"] = falls[str(r["seed"])]
+    merge_results("interventions", records, lambda r: r["row"] == args.row and r["profile"] == args.profile)
+    figure = plot(records, RESULTS_DIR / f"interventions_{args.row}.png")
+    print("wrote", RESULTS_DIR / "interventions.json", "and", figure)
 
 
 if __name__ == "__main__":

@@ -383,23 +383,30 @@ def section_interventions(results_dir: Path) -> list[str]:
     if not (results_dir / "interventions.json").is_file():
         return absent("Interventions over training", "interventions", "python -m benchmarks.interventions")
     data = load("interventions", results_dir)
-    falls = data.get("falls", {})
     rows = []
-    for seed, runs in sorted(group(data["records"], "seed").items()):
+    windows: dict[tuple, list[dict]] = {}
+    for r in data["records"]:
+        windows.setdefault((r.get("row", "SHaRe-RL"), r.get("profile", "-"), r["seed"]), []).append(r)
+    for (row, profile, seed), runs in sorted(windows.items()):
         runs = sorted(runs, key=lambda r: r["env_steps"])
         first, last = runs[0], runs[-1]
-        rows.append([seed, first.get("env_id") or "-", mark(first.get("finished")), len(runs),
+        rows.append([row, profile, seed, first.get("env_id") or "-", mark(first.get("finished")), len(runs),
                      f"{steps_k(first['env_steps'])} – {steps_k(last['env_steps'])}",
-                     num(first["intervention_rate"], 2), num(last["intervention_rate"], 2),
-                     mark(falls.get(str(seed))), percent(first["eval_success_rate"]), percent(last["eval_success_rate"])])
+                     num(first["intervention_rate"], 2), num(last["intervention_rate"], 2), mark(first.get("falls")),
+                     percent(first["eval_success_rate"]), percent(last["eval_success_rate"]),
+                     num(last.get("ent_coef"), 3)])
+    figures: list[str] = []
+    for row in sorted({r.get("row", "SHaRe-RL") for r in data["records"]}):
+        figures += figure(results_dir, f"interventions_{row}.png", f"{row}: intervention rate over training")
     return (["## Interventions over training", "",
-             f"SHaRe-RL's training intervention rate (profile `{data.get('profile', '-')}`): per evaluation "
-             "window, the fraction of training steps the corrective operator drove since the previous "
-             "evaluation, next to that evaluation's deterministic success. Falls: the last window's rate "
-             "is below the first's.", "", source("interventions", data), ""]
-            + md_table(("Seed", "Env", "Finished", "Windows", "Env steps", "First rate", "Last rate", "Falls",
-                        "First eval success [%]", "Last eval success [%]"), rows)
-            + figure(results_dir, "interventions.png", "intervention rate and evaluation success over training"))
+             "Training intervention rate per evaluation window: the fraction of training steps the corrective "
+             "operator drove since the previous evaluation, next to that evaluation's deterministic success "
+             "and the temperature at the window's end. Falls: the second half of the windows averages below "
+             "the first half.", "", source("interventions", data), ""]
+            + md_table(("Row", "Profile", "Seed", "Env", "Finished", "Windows", "Env steps", "First rate",
+                        "Last rate", "Falls", "First eval success [%]", "Last eval success [%]",
+                        "Last temperature"), rows)
+            + figures)
 
 
 def section_throughput(results_dir: Path) -> list[str]:

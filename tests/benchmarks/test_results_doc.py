@@ -86,16 +86,17 @@ def test_force_safety_and_interventions_sections_follow_their_files(tmp_path):
                                       "peak_N": axes, "sustained_excess_N": excess, "target_applies": True,
                                       "meets_target": True, "sim_unstable": 0}], sustained_window_s=0.1)
     _write(results, "interventions", [
-        {"seed": 0, "env_id": "ShareRL/HanDD-AMP-v2", "finished": True, "env_steps": steps, "intervention_rate": rate,
-         "eval_success_rate": success} for steps, rate, success in ((2000, 0.61, 0.2), (20000, 0.07, 1.0))],
-        profile="paper", falls={"0": True})
+        {"row": "SHaRe-RL", "profile": "paper", "seed": 0, "env_id": "ShareRL/HanDD-AMP-v2", "finished": True,
+         "env_steps": steps, "intervention_rate": rate, "eval_success_rate": success, "ent_coef": 0.05, "falls": True}
+        for steps, rate, success in ((2000, 0.61, 0.2), (20000, 0.07, 1.0))])
     text = results_doc.render_results(results)
     force = text[text.index("## Force safety"):text.index("## Interventions over training")]
     assert "| ShareRL/HanDD-AMP-v2 | `random` | 10000 | 1.5 / 2.5 / 27.2 | 0.12 / 0.25 / 0.38 |" in force
     assert "| -4.00 / -4.00 / 0.50 | -0.400 / -0.400 / - | ✓ | ✓ | 0 |" in force
     assert f"({results_doc.LINK}force_safety.json)" in force
     interventions = text[text.index("## Interventions over training"):]
-    assert "| 0 | ShareRL/HanDD-AMP-v2 | ✓ | 2 | 2k – 20k | 0.61 | 0.07 | ✓ | 20 | 100 |" in interventions
+    assert "| SHaRe-RL | paper | 0 | ShareRL/HanDD-AMP-v2 | ✓ | 2 | 2k – 20k | 0.61 | 0.07 | ✓ | 20 | 100 | 0.050 |" in (
+        interventions)
     assert f"({results_doc.LINK}interventions.json)" in interventions
 
 

@@ -69,9 +69,8 @@ def records_for(row: str, profile: str, root: Path) -> list[dict]:
 
 
 def plot(records: list[dict], path: Path) -> Path:
-    import matplotlib
+    from share_rl.harness.figures import save_figure  # first: it selects the Agg backend
 
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4))
@@ -94,9 +93,7 @@ def plot(records: list[dict], path: Path) -> Path:
     ax2.set_title("temperature of the training policy")
     ax2.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def main() -> None:

@@ -58,9 +58,8 @@ def before_curves(seeds: list[int]) -> dict[int, list[dict]]:
 
 
 def plot(records: list[dict], before: dict, path: Path) -> Path:
-    import matplotlib
+    from share_rl.harness.figures import save_figure  # first: it selects the Agg backend
 
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -77,9 +76,7 @@ def plot(records: list[dict], before: dict, path: Path) -> Path:
     ax.set_title("SHaRe-RL: success per env step, now vs the committed Table-1 runs")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def main() -> None:

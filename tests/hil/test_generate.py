@@ -116,9 +116,12 @@ def test_plain_minari_api_and_cli_load_the_demos_with_the_env_var(tmp_path, monk
 
 
 def test_ctrl_c_during_the_cli_leaves_nothing(tmp_path) -> None:
+    # A shell starts background jobs with SIGINT ignored, and the child would inherit that (Python then
+    # installs no KeyboardInterrupt handler): give it the default disposition, as a terminal's Ctrl-C sees.
     run = subprocess.Popen([sys.executable, "-m", "share_rl_envs.hil.generate", "--out", str(tmp_path),
                             "--demos", "200"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                           env={**os.environ, "OMP_NUM_THREADS": "1"})
+                           env={**os.environ, "OMP_NUM_THREADS": "1"},
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         while not list(tmp_path.glob(".staging-*")) and time.monotonic() < deadline and run.poll() is None:

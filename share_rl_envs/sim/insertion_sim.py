@@ -101,7 +101,7 @@ DEFAULT_FT_BANDWIDTH_HZ = 200.0
 #: speed: a force push meets the housing no faster than the paper's own approach does.
 DEFAULT_FORCE_SPEED_LIMIT = (0.01,) * 3 + (0.2,) * 3
 #: Speed at which translational POSITION targets are interpolated, m/s (the same approach speed).
-DEFAULT_POSITION_SPEED_LIMIT = 0.01
+DEFAULT_POSITION_SPEED_LIMIT = DEFAULT_FORCE_SPEED_LIMIT[0]
 #: Speeds beyond these are treated as a physics blow-up (m/s, rad/s).
 UNSTABLE_SPEED = (5.0, 50.0)
 

@@ -28,6 +28,7 @@ import numpy as np
 from share_rl.harness.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, get_row
 from share_rl.harness.train import RUN_ROOT, run_dir
 from share_rl.results import RESULTS_DIR, merge_results
+from share_rl_envs.primitives import MPNet
 
 DEFAULT_SEEDS = (0, 1)
 #: Fields of a run's result.json that go into table1.json (the bulky occupancy and trace stay in runs/).
@@ -38,13 +39,19 @@ RECORD_FIELDS = ("row", "seed", "profile", "env_id", "success_rate", "cycle_time
 
 # ---------------------------------------------------------------------------- running
 
-def pending(rows: list[str], seeds: list[int], profile: str, root: Path) -> list[tuple[str, int]]:
-    return [(r, s) for r in rows for s in seeds if not (run_dir(r, s, profile, root) / "result.json").is_file()]
+def pending(rows: list[str], seeds: list[int], profile: str, root: Path,
+            net: MPNet | None = None) -> list[tuple[str, int]]:
+    return [(r, s) for r in rows for s in seeds if not (run_dir(r, s, profile, root, net) / "result.json").is_file()]
 
 
-def run_all(rows: list[str], seeds: list[int], profile: str, jobs: int, root: Path = RUN_ROOT) -> list[str]:
-    """Run every unfinished (row, seed) with ``jobs`` processes at a time; returns failed runs."""
-    todo = pending(rows, seeds, profile, root)
+def run_all(rows: list[str], seeds: list[int], profile: str, jobs: int, root: Path = RUN_ROOT,
+            net_path: Path | None = None) -> list[str]:
+    """Run every unfinished (row, seed) with ``jobs`` processes at a time; returns failed runs.
+
+    :param net_path: train the rows on this MP-Net (``share-rl train --net``) instead of the hand-written one.
+    """
+    net = None if net_path is None else MPNet.load(Path(net_path))
+    todo = pending(rows, seeds, profile, root, net)
     threads = max(1, (os.cpu_count() or 2) // jobs)
     print(f"table1 [{profile}]: {len(todo)} runs to do, {jobs} at a time, {threads} torch thread(s) each", flush=True)
     running: list[tuple[subprocess.Popen, str, int, float]] = []
@@ -53,11 +60,13 @@ def run_all(rows: list[str], seeds: list[int], profile: str, jobs: int, root: Pa
     while todo or running:
         while todo and len(running) < jobs:
             row, seed = todo.pop(0)
-            folder = run_dir(row, seed, profile, root)
+            folder = run_dir(row, seed, profile, root, net)
             folder.mkdir(parents=True, exist_ok=True)
             cmd = [sys.executable, "-m", "share_rl.harness.train", row, "--seed", str(seed), "--profile", profile,
                    "--resume", "--threads", str(threads), "--run-root", str(Path(root).resolve()),
                    "--no-progress-bar"]
+            if net_path is not None:
+                cmd += ["--net", str(Path(net_path).resolve())]
             log = open(folder / "train.log", "a")
             running.append((subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env),
                             row, seed, time.perf_counter()))
@@ -112,9 +121,12 @@ def exit_if_failed(name: str, failed: list[str]) -> None:
 # ---------------------------------------------------------------------------- collecting
 
 def load_results(profile: str, root: Path = RUN_ROOT) -> list[dict]:
+    """The finished runs of a profile; runs on another MP-Net than the paper's (``--net``) are not Table 1's."""
     found = []
     for path in sorted((Path(root) / profile).glob("*/s*/result.json")):
-        found.append(json.loads(path.read_text()))
+        record = json.loads(path.read_text())
+        if "net" not in record:
+            found.append(record)
     return found
 
 

@@ -9,7 +9,10 @@
 checkpoint (a killed run continues where it stopped with ``--resume``; ``--restart`` throws it and
 the logs away and starts over), ``progress.csv`` (one row per training episode) and TensorBoard
 events, both continued across resumes, ``result.json`` once the final evaluation is done (what
-``share-rl table1`` collects). Ctrl-C (SIGINT) or SIGTERM during training saves a checkpoint and
+``share-rl table1`` collects). ``--net net.yaml`` trains an AMP row on another MP-Net (e.g. one
+inferred from demonstrations, docs/mpnet_inference.md) in ``<row>@<net name>/s<seed>/``, which
+keeps a copy of the net (``net.json``) and its own generated demos; its record names the net and
+Table 1 leaves it out. Ctrl-C (SIGINT) or SIGTERM during training saves a checkpoint and
 exits with 130 / 143; a damaged checkpoint stops ``--resume`` with an error naming the file. The
 scripted demonstrations a row loads are generated once into ``runs/demos_<env>/``.
 
@@ -21,6 +24,7 @@ operator drove since the last evaluation.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import sys
@@ -39,6 +43,7 @@ from share_rl.harness.configs import (PROFILES, ROWS, Profile, RowConfig, algori
 from share_rl.harness.evaluation import controller_policy, evaluate, model_policy
 from share_rl.harness.logs import STEP_KEY, resumable_logger
 from share_rl.results import git_rev
+from share_rl_envs.primitives import MPNet
 from share_rl_algos.baselines import BASELINES, baseline_class, env_id, make_baseline, make_env
 from share_rl_algos.common.callbacks import (CheckpointCallback, TaskMetricsCallback, TrainingInterrupted,
                                              has_checkpoint, remove_checkpoint, save_checkpoint, write_atomically)
@@ -52,8 +57,35 @@ DEMO_ROOT = Path("runs")
 GENERALIZATION_CONNECTORS = ("wide", "twin_key")
 
 
-def run_dir(row: str, seed: int, profile: str, root: Path = RUN_ROOT) -> Path:
-    return Path(root) / profile / row / f"s{seed}"
+def run_dir(row: str, seed: int, profile: str, root: Path = RUN_ROOT, net: MPNet | None = None) -> Path:
+    """``<root>/<profile>/<row>/s<seed>``; a run on another MP-Net lies in ``<row>@<net name>``."""
+    return Path(root) / profile / (row if net is None else f"{row}@{net.name}") / f"s{seed}"
+
+
+def net_fingerprint(net: MPNet) -> str:
+    """8 hex digits that change with any number of the net (an edited net gets its own demos)."""
+    return hashlib.sha256(json.dumps(net.to_dict(), sort_keys=True).encode()).hexdigest()[:8]
+
+
+def net_env_kwargs(net: MPNet | None) -> dict:
+    """What ``make_env`` passes to the AMP env for a run on ``net`` (nothing for the hand-written net)."""
+    return {} if net is None else {"net": net.to_dict()}
+
+
+def _check_net(cfg: RowConfig, net: MPNet | None, folder: Path) -> None:
+    """A net is for the AMP rows; a folder trained on one net is not resumed on another."""
+    if net is None:
+        return
+    if not cfg.trains or not cfg.structured:
+        raise ValueError(f"row {cfg.row} does not run the MP-Net (it is {'evaluated, not trained' if not cfg.trains else '6-DoF'}); "
+                         "--net is for the AMP rows (e.g. SHaRe-RL, SHaRe-BC, SHaRe-RL_PPO)")
+    stored = folder / "net.json"
+    if stored.is_file():
+        if MPNet.from_json(stored).to_dict() != net.to_dict():
+            raise ValueError(f"{folder} was trained on another version of net {net.name!r} (its copy: {stored}); "
+                             "pass --restart to start it over on this one, or rename the net")
+    else:
+        write_atomically(lambda p: p.write_text(net.to_json() + "\n"), stored)
 
 
 def algo_kwargs(cfg: RowConfig, profile: Profile) -> dict:
@@ -78,15 +110,16 @@ def _flush_log(model: BaseAlgorithm) -> None:
         model.logger.dump(model.num_timesteps)
 
 
-def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: bool, progress_bar: bool) -> dict:
+def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: bool, progress_bar: bool,
+          net: MPNet | None = None) -> dict:
     if not resume and has_checkpoint(folder):
         raise FileExistsError(f"{folder} already holds a run; pass --resume to continue it, or --restart to "
                               "start it over")
     encoder = load_encoder() if cfg.vision else None
     env = make_env(cfg.learner, vision=cfg.vision, training=True, seed=seed, encoder=encoder,
-                   interventions=cfg.interventions, image_shifts=cfg.image_shifts)
+                   interventions=cfg.interventions, image_shifts=cfg.image_shifts, **net_env_kwargs(net))
     eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
-                        image_shifts=cfg.image_shifts)
+                        image_shifts=cfg.image_shifts, **net_env_kwargs(net))
     state: dict = {}
     if resume and has_checkpoint(folder):
         way_out = (f"pass --restart to start the run over (share-rl train {cfg.row} --seed {seed} --profile "
@@ -101,8 +134,10 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
             if not BASELINES[cfg.learner]["demos"]:
                 raise ValueError(f"row {cfg.row}: learner {cfg.learner} takes no demos (set demos=0)")
             env_id = env.unwrapped.spec.id.split(":")[-1]
-            state["demo_transitions"] = load_scripted_demos(model, env_id, demo_root_for(env_id, DEMO_ROOT),
-                                                            cfg.demos, cfg.vision, encoder, cfg.image_shifts, seed)
+            variant = None if net is None else f"{net.name}-{net_fingerprint(net)}"
+            state["demo_transitions"] = load_scripted_demos(model, env_id, demo_root_for(env_id, DEMO_ROOT, variant),
+                                                            cfg.demos, cfg.vision, encoder, cfg.image_shifts, seed,
+                                                            env_kwargs=net_env_kwargs(net))
     # rows a killed run logged after its checkpoint are dropped: the run redoes those steps
     model.set_logger(resumable_logger(folder, resume_step=model.num_timesteps))
     # every checkout this run trained from (a resumed run may span commits): result provenance
@@ -143,36 +178,37 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
             "gradient_steps": int(getattr(model, "_n_updates", 0)),
             "occupancy": occupancy, "peak_rss_mb": peak_rss_mb(),
             "final_intervention_rate": history[-1]["intervention_rate"] if history else None,
-            **_time_to(history, 0.95), **final_evaluation(cfg, model, seed, profile, encoder, eval_env)}
+            **_time_to(history, 0.95), **final_evaluation(cfg, model, seed, profile, encoder, eval_env, net)}
 
 
 def final_evaluation(cfg: RowConfig, model: BaseAlgorithm, seed: int, profile: Profile, encoder,
-                     eval_env: gym.Env) -> dict:
+                     eval_env: gym.Env, net: MPNet | None = None) -> dict:
     """The table's numbers: ``final_eval_episodes`` rollouts; for SHaRe-RL also the unseen connectors."""
     result = evaluate(model_policy(model), eval_env, profile.final_eval_episodes, seed, record_trace=True)
     if cfg.row == "SHaRe-RL" and profile.generalization_episodes:
         result["generalization"] = []
         for connector in GENERALIZATION_CONNECTORS:
             other = make_env(cfg.learner, vision=cfg.vision, connector=connector, training=False, seed=seed,
-                             encoder=encoder, image_shifts=cfg.image_shifts)
+                             encoder=encoder, image_shifts=cfg.image_shifts, **net_env_kwargs(net))
             g = evaluate(model_policy(model), other, profile.generalization_episodes, seed)
             result["generalization"].append({"connector": connector, **g})
     return result
 
 
-def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT) -> dict:
+def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT, net: MPNet | None = None) -> dict:
     """Redo the final evaluation of a finished run from its saved model (after an evaluation fix)."""
     cfg, prof = get_row(row), get_profile(profile)
-    folder = run_dir(row, seed, profile, root)
+    folder = run_dir(row, seed, profile, root, net)
     if not (folder / "result.json").is_file():
         raise FileNotFoundError(f"{folder} holds no finished run (result.json) to re-evaluate")
+    _check_net(cfg, net, folder)
     record = json.loads((folder / "result.json").read_text())
     if cfg.trains:
         encoder = load_encoder() if cfg.vision else None
         model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
         eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
-                            image_shifts=cfg.image_shifts)
-        record.update(final_evaluation(cfg, model, seed, prof, encoder, eval_env), reevaluated_git_rev=git_rev())
+                            image_shifts=cfg.image_shifts, **net_env_kwargs(net))
+        record.update(final_evaluation(cfg, model, seed, prof, encoder, eval_env, net), reevaluated_git_rev=git_rev())
     else:
         record.update({k: v for k, v in evaluate_controller(cfg, seed, prof).items() if k != "wall_time_s"})
     return _write_result(folder, record)
@@ -194,27 +230,37 @@ def evaluate_controller(cfg: RowConfig, seed: int, profile: Profile) -> dict:
 
 
 def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, root: Path = RUN_ROOT,
-        threads: int = 2, progress_bar: bool = False, restart: bool = False) -> dict:
+        threads: int = 2, progress_bar: bool = False, restart: bool = False,
+        net: MPNet | dict | str | Path | None = None) -> dict:
     """Train/evaluate one (row, seed) and write ``result.json`` in its run folder; returns the result.
 
     :param resume: continue from the run folder's checkpoint (a new run when there is none yet).
     :param restart: delete the run folder's checkpoint and logs first (:func:`clear_run`), start over.
+    :param net: train an AMP row on this MP-Net instead of the hand-written one (a net, its dict, or
+        YAML/JSON text or path); the run lies in ``<row>@<net name>`` (:func:`run_dir`).
     :raises TrainingInterrupted: SIGINT / SIGTERM during training, after the checkpoint was saved.
     """
     if resume and restart:
         raise ValueError("--resume and --restart exclude each other: continue the run, or start it over")
     cfg, prof = get_row(row), get_profile(profile)
+    net = None if net is None else MPNet.load(net)
     th.set_num_threads(threads)
-    folder = run_dir(row, seed, profile, root)
+    folder = run_dir(row, seed, profile, root, net)
     folder.mkdir(parents=True, exist_ok=True)
     if restart:
         clear_run(folder)
-    result = train(cfg, seed, prof, folder, resume, progress_bar) if cfg.trains else evaluate_controller(cfg, seed, prof)
+    _check_net(cfg, net, folder)
+    if cfg.trains:
+        result = train(cfg, seed, prof, folder, resume, progress_bar, net)
+    else:
+        result = evaluate_controller(cfg, seed, prof)
     # runs sharing the machine (share-rl table1 --jobs) make each other's wall time longer
     jobs = int(os.environ.get("SHARE_RL_TABLE1_JOBS", "1"))
     record = {"row": row, "seed": seed, "profile": profile, "env_id": env_id(cfg.learner or "SHaRe-RL"),
               "threads": threads, "jobs": jobs, "config": asdict(cfg),
               "profile_config": asdict(prof), **result}
+    if net is not None:
+        record["net"] = {"name": net.name, "fingerprint": net_fingerprint(net), "net": net.to_dict()}
     return _write_result(folder, record)
 
 
@@ -232,6 +278,21 @@ def _run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", default="quick", help=f"the budget, one of {', '.join(PROFILES)} (default: quick)")
     parser.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
     parser.add_argument("--run-root", type=Path, default=RUN_ROOT, help=f"runs folder (default: {RUN_ROOT})")
+    parser.add_argument("--net", type=Path, default=None, metavar="NET.yaml",
+                        help="train an AMP row on this MP-Net instead of the hand-written one (YAML or JSON, e.g. "
+                             "from `share-rl infer-net`); the run lies in <row>@<net name>/")
+
+
+def _read_net(parser: argparse.ArgumentParser, path: Path | None) -> MPNet | None:
+    """``--net``: the net, or a parser error naming the file and what is wrong with it."""
+    if path is None:
+        return None
+    if not path.is_file():
+        parser.error(f"--net {path}: no such file (write one with `share-rl infer-net --out {path}`)")
+    try:
+        return MPNet.load(path)
+    except ValueError as exc:  # NetSpecError, YAML/JSON that does not parse
+        parser.error(f"--net {path}: {exc}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -249,7 +310,7 @@ def main(argv: list[str] | None = None) -> None:
     name = f"[{args.row} s{args.seed}]"
     try:
         run(args.row, args.seed, args.profile, args.resume, args.run_root, args.threads, args.progress_bar,
-            args.restart)
+            args.restart, _read_net(parser, args.net))
     except (ValueError, FileExistsError, FileNotFoundError) as exc:
         parser.error(str(exc))
     except TrainingInterrupted as stop:
@@ -270,7 +331,7 @@ def main_evaluate(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     th.set_num_threads(args.threads)
     try:
-        reevaluate(args.row, args.seed, args.profile, args.run_root)
+        reevaluate(args.row, args.seed, args.profile, args.run_root, _read_net(parser, args.net))
     except (ValueError, FileNotFoundError) as exc:
         parser.error(str(exc))
 

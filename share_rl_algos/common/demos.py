@@ -63,13 +63,15 @@ def load_demonstrations(model, dataset_id: str, root: str | Path, env=None) -> i
                                        data.terminations, data.truncations)
 
 
-def demo_root_for(env_id: str, runs: str | Path = "runs") -> Path:
-    """Where :func:`load_scripted_demos` keeps an env's generated demos (one folder per env id)."""
-    return Path(runs) / f"demos_{env_id.split('/')[-1]}"
+def demo_root_for(env_id: str, runs: str | Path = "runs", variant: str | None = None) -> Path:
+    """Where :func:`load_scripted_demos` keeps an env's generated demos (one folder per env id, and per
+    ``variant`` of its arguments, e.g. another MP-Net: ``demos_HanDD-AMP-v2_<variant>``)."""
+    return Path(runs) / (f"demos_{env_id.split('/')[-1]}" + ("" if variant is None else f"_{variant}"))
 
 
 def load_scripted_demos(model, env_id: str, root: str | Path, demos: int = 20, vision: bool = True,
-                        encoder=None, image_shifts: int = 0, seed: int = 0, overwrite: bool = False) -> int:
+                        encoder=None, image_shifts: int = 0, seed: int = 0, overwrite: bool = False,
+                        env_kwargs: dict | None = None) -> int:
     """The scripted expert's demonstrations of ``env_id`` into ``model``'s demo buffer.
 
     Generated under ``root`` on first use (``share_rl_envs.hil.generate``, ~10 s for 20), then
@@ -86,6 +88,8 @@ def load_scripted_demos(model, env_id: str, root: str | Path, demos: int = 20, v
     :param image_shifts: shifted copies encoded per frame.
     :param seed: seed of the shifts' generator.
     :param overwrite: regenerate the demos under ``root`` even if a dataset is there.
+    :param env_kwargs: arguments of ``env_id`` the demos are recorded with (e.g. ``net``: another
+        MP-Net); give such demos a ``root`` of their own (:func:`demo_root_for`'s ``variant``).
     :raises ValueError: the stored dataset holds another number of demos or another env's, or images come
         without an ``encoder``.
     """
@@ -102,8 +106,8 @@ def load_scripted_demos(model, env_id: str, root: str | Path, demos: int = 20, v
     with open(root / ".generate.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if overwrite or not (root / dataset_id).exists():
-            generate(root, env_id, demos=demos, seed=0, overwrite=overwrite)
-    raw = gym.make(env_id)  # checks the stored spaces and env id
+            generate(root, env_id, demos=demos, seed=0, env_kwargs=env_kwargs, overwrite=overwrite)
+    raw = gym.make(env_id, **(env_kwargs or {}))  # checks the stored spaces and env id
     try:
         data = load_transitions(dataset_id, root, raw)
     finally:

@@ -192,7 +192,24 @@ class MPNet:
 
     @classmethod
     def from_yaml(cls, text_or_path: str | Path) -> MPNet:
-        return cls.from_dict(_yaml().safe_load(_read(text_or_path)))
+        yaml = _yaml()
+        try:
+            data = yaml.safe_load(_read(text_or_path))
+        except yaml.YAMLError as error:
+            raise NetSpecError(f"MP-Net YAML does not parse: {error}") from error
+        return cls.from_dict(data)
+
+    @classmethod
+    def load(cls, net: MPNet | dict | str | Path) -> MPNet:
+        """A net from a net, its dict, YAML/JSON text or a ``.yaml``/``.yml``/``.json`` path."""
+        if isinstance(net, MPNet):
+            return net
+        if isinstance(net, dict):
+            return cls.from_dict(net)
+        text = str(net)
+        if text.strip().endswith(".json") or text.lstrip().startswith("{"):
+            return cls.from_json(net)
+        return cls.from_yaml(net)
 
 
 def _read(text_or_path: str | Path) -> str:

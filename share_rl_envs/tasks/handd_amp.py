@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
+from pathlib import Path
 
-from share_rl_envs.primitives import ActionSpec, MPNetRunner
+import numpy as np
+from gymnasium.utils import EzPickle
+
+from share_rl_envs.primitives import ActionSpec, MPNet, MPNetRunner, NetSpecError, TimeLimit
 from share_rl_envs.sim.insertion_sim import StepStats
 from share_rl_envs.tasks.handd_net import amp_action_spec, handd_net
 from share_rl_envs.tasks.insertion_env import InsertionEnv
@@ -80,6 +83,13 @@ class HanDDAMPEnv(InsertionEnv):
     `cycle_time`, everything up to the episode end). The arguments of an older version together
     give its behaviour and warn (`OutdatedEnvWarning`).
 
+    `net` (default `None`: the paper's hand-written net above): another MP-Net with exactly one
+    learned primitive (an `MPNet`, its dict, YAML/JSON text or a path), e.g. one inferred from
+    demonstrations (`share_rl_envs.primitives.inference`, docs/mpnet_inference.md). `reset()` runs
+    its scripted primitives from its start to the learned one, the action space is the learned
+    primitive's, and that primitive's time limit is the horizon; cell, reset pose (MP6),
+    observations, rewards and success stay the env's. The net's own reset primitive is not run.
+
     ## Version history
     (the table in `share_rl_envs/registration.py`; every version stays registered)
     - v0: initial release. Still made, with its own success check (`require_in_slot=False`), and
@@ -95,21 +105,33 @@ class HanDDAMPEnv(InsertionEnv):
       a corner at AMP2's start: 74 N on TwinKey).
     """
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, net: MPNet | dict | str | Path | None = None, **kwargs) -> None:
+        given = None if net is None else MPNet.load(net)
+        if given is not None and len(given.learned) != 1:
+            raise NetSpecError(f"the AMP env runs a net with exactly one learned primitive (the one the agent "
+                               f"drives); net {given.name!r} has {list(given.learned) or 'none'}")
+        self._given_net = given
         super().__init__(**kwargs)
-        self.net = handd_net(self.net_params)
+        self.net = handd_net(self.net_params) if given is None else given
         self.runner = MPNetRunner(self.net, self.sim, self.np_random, {"success": self._classifier_hook})
+        if given is not None:  # the net travels as a dict: pickles, forked vector envs, env specs
+            EzPickle.__init__(self, net=given.to_dict(), **kwargs)
 
     def _classifier_hook(self, obs) -> float:
         return 0.0 if self.success_classifier is None else float(self.success_classifier(obs))
 
     def _make_action_spec(self) -> ActionSpec:
+        if self._given_net is not None:
+            return self._given_net.action_spec
         return amp_action_spec(self.net_params)
 
     @property
     def horizon(self) -> float:
-        """AMP2's own time limit ends a rollout before a longer step limit would."""
-        return min(super().horizon, self.net_params.amp_time_limit)
+        """The learned primitive's own time limit (AMP2's 9 s) ends a rollout before a longer step limit would."""
+        if self._given_net is None:
+            return min(super().horizon, self.net_params.amp_time_limit)
+        learned = self.net.primitives[self.net.learned[0]]
+        return min([super().horizon, *(c.seconds for c in learned.stop if isinstance(c, TimeLimit))])
 
     def _primitive_name(self) -> str:
         return self.runner.current or ""

@@ -7,7 +7,7 @@ warn at construction (:class:`OutdatedEnvWarning`), naming the newest id and wha
 
 Build ids with :func:`env_id` rather than by string formatting::
 
-    env_id("wide", "6DoF")             # 'ShareRL/Wide-6DoF-v2'
+    env_id("wide", "6DoF")             # 'ShareRL/Wide-6DoF-v3'
     env_id("handd", "AMP", version=0)  # 'ShareRL/HanDD-AMP-v0'
 
 Importing this module is cheap (no MuJoCo): the entry points are strings.
@@ -88,7 +88,9 @@ VARIANTS = (
     Variant("wide", "6DoF"),
     Variant("twin_key", "6DoF"),
 )
-#: The constructor arguments that give v1's behaviour in a v2 env (and so in every older one).
+#: The constructor arguments that give v2's behaviour in a v3 env.
+_V2_KWARGS = MappingProxyType({"camera_crop": None})
+#: The constructor arguments that give v1's behaviour in a v3 env (and so in every older one).
 _V1_KWARGS = MappingProxyType({
     "ft_bandwidth_hz": None,
     "force_speed_limit": None,
@@ -96,6 +98,7 @@ _V1_KWARGS = MappingProxyType({
     "bounded_velocity_lead": False,
     "level_on_approach": False,
     "paper_cycle_time": False,
+    **_V2_KWARGS,
 })
 #: Every version, oldest first; the last one is the newest.
 VERSIONS = (
@@ -107,7 +110,10 @@ VERSIONS = (
                "horizon; info['full_cycle_time'] has everything); contact forces bounded at impact: the F/T "
                "reading is a 500 Hz stream through a 200 Hz low-pass, FORCE axes move at most 10 mm/s in free "
                "space, position targets are interpolated at 10 mm/s, velocity targets lead by at most the "
-               "contact force, MP1 levels a and b as in the paper's MP-Net"),
+               "contact force, MP1 levels a and b as in the paper's MP-Net", dict(_V2_KWARGS)),
+    Version(3, "the wrist image is the paper's local view: a crop of the full wrist view around the plug's tip "
+               "and the slot's mouth (share_rl_envs.sim.scene.LOCAL_VIEW, centre (0.5, 0.55), side 0.7), "
+               "rendered at 128 x 128 through the camera's intrinsics"),
 )
 NEWEST_VERSION = VERSIONS[-1].number
 

@@ -77,6 +77,33 @@ TCP_SITE = "tcp_ctrl"
 TASK_FRAME_SITE = "task_frame"
 FT_SITE = "ft"
 WRIST_CAMERA = "wrist_cam"
+#: The policy's local view (the paper: wrist images "cropped and downsampled to a local view"): a
+#: square crop of the full wrist view, (centre u, centre v, side) as fractions of its width and
+#: height (u right, v down). It keeps the plug's tip and the slot's mouth at every AMP2 height
+#: (rows 0.2-0.9 of the full view) and drops the far housing wall and the table above them.
+LOCAL_VIEW = (0.5, 0.55, 0.7)
+
+
+def check_crop(crop) -> tuple[float, float, float]:
+    """``crop`` as ``(u, v, side)`` floats, or ``ValueError`` naming what is wrong (and how to fix it)."""
+    try:
+        u, v, side = (float(c) for c in crop)
+    except (TypeError, ValueError):
+        raise ValueError(f"camera_crop={crop!r} must be (u, v, side) fractions of the full view, e.g. "
+                         f"{LOCAL_VIEW}, or None for the full view") from None
+    if not 0.05 <= side <= 1.0:
+        raise ValueError(f"camera_crop side {side!r} must be in [0.05, 1] (a fraction of the full view)")
+    if min(u, v) - side / 2 < -1e-9 or max(u, v) + side / 2 > 1 + 1e-9:
+        raise ValueError(f"camera_crop={crop!r} reaches outside the full view: need side/2 <= u, v <= 1 - side/2")
+    return u, v, side
+
+
+def crop_intrinsics(fovy_deg: float, crop: tuple[float, float, float], focal: float = 0.01) -> tuple[list, list]:
+    """Sensor size and principal point (MuJoCo camera ``sensorsize``, ``principal``, same units as
+    ``focal``) of a pinhole camera that images exactly ``crop`` of a square ``fovy_deg`` view."""
+    u, v, side = check_crop(crop)
+    full = 2.0 * focal * np.tan(np.radians(fovy_deg) / 2.0)
+    return [side * full, side * full], [(u - 0.5) * full, (v - 0.5) * full]
 
 
 @dataclass(frozen=True)
@@ -87,8 +114,11 @@ class SceneConfig:
     :param clearance: radial (per-side) clearance between plug and slot, m; 0.1-0.6 mm.
     :param chamfer: 45 deg entry chamfer on the slot's top edges, m; 0 = sharp edge.
     :param timestep: physics step, s (<= 2 ms).
-    :param camera_fovy: vertical field of view of the wrist camera, deg; sets the
-        "crop" of the paper's local view.
+    :param camera_fovy: vertical field of view of the full wrist view, deg.
+    :param camera_crop: the part of the full view the wrist camera renders, ``(u, v, side)``
+        fractions (:data:`LOCAL_VIEW`; ``None`` = the full view). Rendered through the camera's
+        intrinsics (sensor size and principal point), so a 128 px frame of the crop equals the
+        crop of a larger full frame, downsampled, at the cost of a 128 px render.
     """
 
     connector: str | ConnectorSpec = "handd"
@@ -96,6 +126,7 @@ class SceneConfig:
     chamfer: float = 1.0e-3
     timestep: float = 0.002
     camera_fovy: float = 55.0
+    camera_crop: tuple[float, float, float] | None = LOCAL_VIEW
 
     def __post_init__(self) -> None:
         get_connector(self.connector)
@@ -107,6 +138,8 @@ class SceneConfig:
             raise ValueError(f"timestep={self.timestep!r} s must be in (0, 0.002]")
         if not 10.0 <= self.camera_fovy <= 120.0:
             raise ValueError(f"camera_fovy={self.camera_fovy!r} deg must be in [10, 120]")
+        if self.camera_crop is not None:
+            check_crop(self.camera_crop)
 
     @property
     def spec(self) -> ConnectorSpec:
@@ -274,6 +307,9 @@ def _add_wrist_and_plug(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     y_cam = np.cross(z_cam, x_cam)
     cam = wrist.add_camera(name=WRIST_CAMERA, pos=[0, 0.05, 0.015])
     cam.fovy = cfg.camera_fovy
+    if cfg.camera_crop is not None:
+        cam.focal_length = [0.01, 0.01]
+        cam.sensor_size, cam.principal_length = crop_intrinsics(cfg.camera_fovy, cfg.camera_crop, 0.01)
     cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
     cam.alt.xyaxes = [*x_cam, *y_cam]
 

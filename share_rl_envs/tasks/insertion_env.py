@@ -38,7 +38,7 @@ from share_rl_envs.sim.insertion_sim import (
     SimConfig,
     StepStats,
 )
-from share_rl_envs.sim.scene import SceneConfig
+from share_rl_envs.sim.scene import LOCAL_VIEW, SceneConfig, check_crop
 from share_rl_envs.tasks.handd_net import HanDDNetParams
 from share_rl_envs.viewer import DisplayError, FrameWindow, has_display
 
@@ -110,6 +110,7 @@ class InsertionEnv(gym.Env, EzPickle):
         bounded_velocity_lead: bool = True,
         level_on_approach: bool = True,
         paper_cycle_time: bool = True,
+        camera_crop: tuple[float, float, float] | None = LOCAL_VIEW,
         **unknown,
     ) -> None:
         EzPickle.__init__(
@@ -120,7 +121,7 @@ class InsertionEnv(gym.Env, EzPickle):
             reset_noise_scale=reset_noise_scale, render_mode=render_mode, render_size=render_size,
             require_in_slot=require_in_slot, ft_bandwidth_hz=ft_bandwidth_hz, force_speed_limit=force_speed_limit,
             position_speed_limit=position_speed_limit, bounded_velocity_lead=bounded_velocity_lead,
-            level_on_approach=level_on_approach, paper_cycle_time=paper_cycle_time,
+            level_on_approach=level_on_approach, paper_cycle_time=paper_cycle_time, camera_crop=camera_crop,
         )
         if unknown:
             valid = parameter_names(InsertionEnv.__init__)
@@ -152,6 +153,7 @@ class InsertionEnv(gym.Env, EzPickle):
         bounded_velocity_lead = check_bool(bounded_velocity_lead, "bounded_velocity_lead")
         level_on_approach = check_bool(level_on_approach, "level_on_approach")
         self.paper_cycle_time = check_bool(paper_cycle_time, "paper_cycle_time")
+        camera_crop = None if camera_crop is None else check_crop(camera_crop)
         if render_mode == "human" and not has_display():
             raise DisplayError("render_mode='human' needs a display: set DISPLAY or run under xvfb-run; or use "
                                "render_mode='rgb_array' and save the frames")
@@ -173,7 +175,7 @@ class InsertionEnv(gym.Env, EzPickle):
         speed_limit = None if force_speed_limit is None else (float(force_speed_limit),) * 3 + DEFAULT_FORCE_SPEED_LIMIT[3:]
         self.sim = InsertionSim(
             SimConfig(
-                scene=SceneConfig(connector=spec, clearance=clearance, chamfer=chamfer),
+                scene=SceneConfig(connector=spec, clearance=clearance, chamfer=chamfer, camera_crop=camera_crop),
                 limiter=limiter,
                 limiter_kwargs=limiter_kwargs,
                 sensor_noise=FTSensorNoise(enabled=bool(sensor_noise)),
@@ -187,7 +189,7 @@ class InsertionEnv(gym.Env, EzPickle):
         warn_if_outdated(type(self), spec.name, self.vision, {
             "require_in_slot": require_in_slot, "ft_bandwidth_hz": ft_bandwidth_hz, "force_speed_limit": force_speed_limit,
             "position_speed_limit": position_speed_limit, "bounded_velocity_lead": bounded_velocity_lead, "level_on_approach": level_on_approach,
-            "paper_cycle_time": self.paper_cycle_time,
+            "paper_cycle_time": self.paper_cycle_time, "camera_crop": camera_crop,
         })
         self.action_spec = self._make_action_spec()
         self.action_space = spaces.Box(-1.0, 1.0, (self.action_spec.dim,), dtype=np.float32)

@@ -560,6 +560,30 @@ def section_policy_gain(results_dir: Path) -> list[str]:
                         "Slope x / y / c", "Operator slope x / y / c", "AMP2 steps", "Expert AMP2 steps"), rows))
 
 
+def section_mpnet_inference(results_dir: Path) -> list[str]:
+    if not (results_dir / "mpnet_inference.json").is_file():
+        return absent("SHaRe-RL on an inferred MP-Net", "mpnet_inference", "python -m benchmarks.mpnet_inference")
+    data = load("mpnet_inference", results_dir)
+    rows = [[r["connector"], r["net"], r["seed"], f"`{r['profile']}`", percent(r["success_rate"]),
+             num(r["cycle_time_s"], 2), num(r.get("full_cycle_time_s"), 2), steps_k(r.get("env_steps_to_95")),
+             steps_k(r["env_steps"]), mark(r.get("meets_target")) if r["net"] == "inferred" else "-"]
+            for r in sorted(data["records"], key=lambda r: (r["connector"], r["profile"], r["net"] != "inferred",
+                                                           r["seed"]))]
+    nets = sorted({(r["net"], r["net_summary"]) for r in data["records"]}, key=lambda n: n[0] != "inferred")
+    return (["## SHaRe-RL on an inferred MP-Net", "",
+             "SHaRe-RL (the Table-1 row's settings) trained on the MP-Net inferred from 20 demonstrations by the "
+             "SpaceMouse person model (`python -m benchmarks.mpnet_inference`, docs/mpnet_inference.md) and on "
+             "the hand-written net, same seeds and profile (`speed`: the paper profile's 20k env steps, "
+             "evaluated every 500, stopped at the first evaluation at ≥ 95 %), scored by 20 deterministic "
+             "rollouts. Cycle time: to the learned primitive's success condition (the inferred net's search "
+             "ends at the slot mouth, the hand-written AMP2 4 mm above the seat); full: to the rollout's end, "
+             "latch and hold included. Target: the inferred net ≥ 90 %.", "", source("mpnet_inference", data), ""]
+            + [f"- {which}: `{summary}`" for which, summary in nets] + [""]
+            + md_table(("Connector", "Net", "Seed", "Profile", "Success [%]", "Cycle time [s]", "Full cycle time [s]",
+                        "95 % at", "Env steps", "Meets target"), rows)
+            + figure(results_dir, "mpnet_inference.png", "SHaRe-RL success on the inferred vs the hand-written net"))
+
+
 def section_quick_learning(results_dir: Path) -> list[str]:
     data = load("quick_learning", results_dir)
     runs: dict[tuple, dict[int, float]] = {}
@@ -600,7 +624,7 @@ def section_faults(results_dir: Path) -> list[str]:
 SECTIONS = (section_table1, section_generalization, section_operators, section_collision, section_force_safety,
             section_interventions, section_throughput,
             section_encoder_probe, section_classifier, section_variants, section_cycle_time, section_temperature,
-            section_policy_gain, section_quick_learning, section_faults)
+            section_policy_gain, section_mpnet_inference, section_quick_learning, section_faults)
 
 
 def render_results(results_dir: Path = RESULTS_DIR) -> str:

@@ -1,16 +1,22 @@
-"""How finely can a policy read the plug's pose near the slot from a frozen encoder's features?
+"""How finely can a policy read the plug's pose near the slot from a frozen encoder's features, on connectors
+neither the encoder nor the read-out has seen?
 
 For each encoder (weights files), render wrist frames of near-slot poses (the last millimetres
 above the slot, where the insertion is decided: x, y ~ N(0, 1 mm), yaw c ~ N(0, 2 deg), tilt
-~ N(0, 1 deg), 0.3-5 mm high), encode them once, and train the policy's own head - a fresh
-:class:`~share_rl_algos.vision.SpatialEmbeddingExtractor` + linear read-out - to regress x, y
-(mm) and yaw c (deg). Held-out MAE and the share of frames with |c error| below the slot's
-~0.7 deg yaw tolerance tell whether the features carry what the last millimetre needs.
+~ N(0, 1 deg), 0.3-5 mm high) of HanDD and of each test connector (``--test-connectors``, by
+default the unseen Wide and TwinKey), in the view the encoder was pretrained for (the local view,
+or the full view for the earlier ``variants`` recipe), encode them once, and train the policy's
+own head - a fresh :class:`~share_rl_algos.vision.SpatialEmbeddingExtractor` + linear read-out -
+to regress x, y (mm) and yaw c (deg) on HanDD frames only, as SHaRe-RL learns on HanDD only. It is
+scored on held-out HanDD frames and on every test connector's frames (zero-shot): MAE, the mean
+error (the bias a policy would park the plug at) and the share of frames with |c error| below the
+slot's ~0.7 deg yaw tolerance.
 
     python -m benchmarks.encoder_probe [--weights A.pt B.pt ...]   # writes results/encoder_probe.json
 
-Compared so far: the shipped supervised weights, SimCLR-style contrastive weights from the same
-images and budget (``pretrain --objective contrastive``) and a randomly initialised encoder.
+Records: weights, pretrain (objective, data, held-out connectors, images, epochs, seed), view,
+train_connector, test_connector, train_images, test_images, probe_steps, x/y/c MAE and bias,
+c_p90_deg, c_within_tolerance.
 """
 
 from __future__ import annotations
@@ -29,16 +35,18 @@ from share_rl_algos.vision.features import FEATURE_KEY, encode_images
 import share_rl_envs  # noqa: F401  (headless GL before mujoco)
 from share_rl_envs._assets import asset_path
 from share_rl_envs.sim.insertion_sim import InsertionSim, SimConfig
+from share_rl_envs.sim.scene import LOCAL_VIEW, SceneConfig
 
 from share_rl.results import write_results
 
 YAW_TOLERANCE_DEG = 0.7  # what the HanDD slot admits (measured, issue #6 failure analysis)
 
 
-def collect_near_slot(n: int, seed: int, size: int = 128) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` HanDD wrist frames of near-slot poses and their (x mm, y mm, c deg) labels."""
+def collect_near_slot(n: int, seed: int, size: int = 128, connector: str = "handd",
+                      camera_crop=LOCAL_VIEW) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` wrist frames of ``connector`` at near-slot poses and their (x mm, y mm, c deg) labels."""
     rng = np.random.default_rng(seed)
-    sim = InsertionSim(SimConfig())
+    sim = InsertionSim(SimConfig(scene=SceneConfig(connector=connector, camera_crop=camera_crop)))
     images = np.empty((n, size, size, 3), np.uint8)
     labels = np.empty((n, 3), np.float32)
     for i in range(n):
@@ -51,8 +59,8 @@ def collect_near_slot(n: int, seed: int, size: int = 128) -> tuple[np.ndarray, n
     return images, labels
 
 
-def probe(features: np.ndarray, labels: np.ndarray, n_train: int, steps: int, seed: int) -> dict:
-    """Fit a spatial-embedding read-out of (x, y, c) on ``features[:n_train]``; score the rest."""
+def fit_readout(features: np.ndarray, labels: np.ndarray, steps: int, seed: int) -> nn.Module:
+    """A spatial-embedding read-out of (x, y, c), fitted on ``features``."""
     th.manual_seed(seed)
     space = spaces.Dict({FEATURE_KEY: spaces.Box(-np.inf, np.inf, features.shape[1:], np.float32)})
     extractor = SpatialEmbeddingExtractor(space)
@@ -61,45 +69,74 @@ def probe(features: np.ndarray, labels: np.ndarray, n_train: int, steps: int, se
     opt = th.optim.Adam(model.parameters(), lr=1e-3)
     sched = th.optim.lr_scheduler.CosineAnnealingLR(opt, steps)
     for _ in range(steps):
-        idx = th.randint(0, n_train, (256,))
+        idx = th.randint(0, len(feats), (256,))
         loss = nn.functional.l1_loss(model({FEATURE_KEY: feats[idx]}), target[idx])
         opt.zero_grad()
         loss.backward()
         opt.step()
         sched.step()
+    return model.eval()
+
+
+def score(model: nn.Module, features: np.ndarray, labels: np.ndarray) -> dict:
+    """MAE, bias (mean error) and the yaw-tolerance share of a read-out on ``features``."""
     with th.no_grad():
-        err = (model({FEATURE_KEY: feats[n_train:]}) - target[n_train:]).abs().numpy()
+        signed = (model({FEATURE_KEY: th.as_tensor(features)}) - th.as_tensor(labels)).numpy()
+    err = np.abs(signed)
     return {"x_mae_mm": float(err[:, 0].mean()), "y_mae_mm": float(err[:, 1].mean()),
-            "c_mae_deg": float(err[:, 2].mean()), "c_p90_deg": float(np.percentile(err[:, 2], 90)),
+            "c_mae_deg": float(err[:, 2].mean()), "x_bias_mm": float(signed[:, 0].mean()),
+            "y_bias_mm": float(signed[:, 1].mean()), "c_bias_deg": float(signed[:, 2].mean()),
+            "c_p90_deg": float(np.percentile(err[:, 2], 90)),
             "c_within_tolerance": float((err[:, 2] < YAW_TOLERANCE_DEG).mean())}
+
+
+def view_of(payload: dict) -> str:
+    """The view an encoder was pretrained for: ``full`` for the earlier recipe (no ``data`` in its record)."""
+    return "local" if payload.get("record", {}).get("data", "variants") == "procedural" else "full"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--weights", type=Path, nargs="+", default=[asset_path("weights", "resnet10_handd.pt")])
-    parser.add_argument("--images", type=int, default=4000)
+    parser.add_argument("--images", type=int, default=4000, help="HanDD frames (a quarter held out for the test)")
+    parser.add_argument("--test-images", type=int, default=1000, help="frames per test connector")
+    parser.add_argument("--test-connectors", nargs="+", default=["wide", "twin_key"])
     parser.add_argument("--test-fraction", type=float, default=0.25)
     parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--seed", type=int, default=1234)
     parser.add_argument("--out", default="encoder_probe")
     args = parser.parse_args()
-    images, labels = collect_near_slot(args.images, args.seed)
-    n_train = int(len(images) * (1 - args.test_fraction))
-    records = []
+    records, frames = [], {}
     for path in args.weights:
         t0 = time.perf_counter()
         payload = th.load(path, map_location="cpu", weights_only=True)
-        features = encode_images(load_encoder(path), images)
+        view = view_of(payload)
+        crop = LOCAL_VIEW if view == "local" else None
+        if view not in frames:
+            frames[view] = {c: collect_near_slot(args.images if c == "handd" else args.test_images,
+                                                 args.seed + i, connector=c, camera_crop=crop)
+                            for i, c in enumerate(["handd", *args.test_connectors])}
+        encoder = load_encoder(path)
+        images, labels = frames[view]["handd"]
+        n_train = int(len(images) * (1 - args.test_fraction))
+        features = encode_images(encoder, images)
+        readout = fit_readout(features[:n_train], labels[:n_train], args.steps, args.seed)
         trained = payload.get("record", {})
-        record = {"weights": Path(path).name,
-                  "pretrain": {"objective": trained.get("objective", "supervised"),  # the shipped file predates the field
-                               **{k: trained.get(k) for k in ("images", "epochs", "seed")}},
-                  "region": "near", "train_images": n_train, "test_images": len(images) - n_train,
-                  "probe_steps": args.steps, "label_std": dict(zip(("x_mm", "y_mm", "c_deg"), labels.std(0).tolist())),
-                  **probe(features, labels, n_train, args.steps, args.seed)}
-        record["seconds"] = time.perf_counter() - t0
-        print({k: (round(v, 3) if isinstance(v, float) else v) for k, v in record.items()}, flush=True)
-        records.append(record)
+        base = {"weights": Path(path).name,
+                "pretrain": {"objective": trained.get("objective", "supervised"),  # the first file predates the field
+                             "data": trained.get("data", "variants"), "held_out": trained.get("held_out", []),
+                             **{k: trained.get(k) for k in ("images", "epochs", "seed")}},
+                "view": view, "region": "near", "train_connector": "handd", "train_images": n_train,
+                "probe_steps": args.steps, "label_std": dict(zip(("x_mm", "y_mm", "c_deg"), labels.std(0).tolist()))}
+        tests = {"handd": (features[n_train:], labels[n_train:])}
+        for c in args.test_connectors:
+            tests[c] = (encode_images(encoder, frames[view][c][0]), frames[view][c][1])
+        for connector, (feats, labs) in tests.items():
+            record = {**base, "test_connector": connector, "test_images": len(labs), **score(readout, feats, labs)}
+            record["seconds"] = time.perf_counter() - t0
+            print({k: (round(v, 3) if isinstance(v, float) else v) for k, v in record.items() if k != "label_std"},
+                  flush=True)
+            records.append(record)
     print("wrote", write_results(args.out, records))
 
 

@@ -453,17 +453,23 @@ def section_throughput(results_dir: Path) -> list[str]:
 
 def section_encoder_probe(results_dir: Path) -> list[str]:
     data = load("encoder_probe", results_dir)
-    rows = [[f"`{r['weights']}`", r["pretrain"]["objective"], num(r["x_mae_mm"], 3), num(r["y_mae_mm"], 3),
-             num(r["c_mae_deg"], 3), num(r["c_p90_deg"], 3), num(100 * r["c_within_tolerance"], 1)]
+    rows = [[f"`{r['weights']}`", r["pretrain"]["objective"], r["pretrain"].get("data", "variants"),
+             listed(r["pretrain"].get("held_out") or ["-"]), r.get("view", "full"), r.get("test_connector", "handd"),
+             num(r["x_mae_mm"], 3), num(r["y_mae_mm"], 3), num(r["c_mae_deg"], 3),
+             " / ".join(num(r.get(k), 2) for k in ("x_bias_mm", "y_bias_mm", "c_bias_deg")),
+             num(100 * r["c_within_tolerance"], 1)]
             for r in data["records"]]
     first = data["records"][0]
     return (["## Encoder probe", "",
              "How well a fresh spatial-embedding head reads the plug's near-slot pose from frozen encoder "
-             f"features ({first['train_images']} training, {first['test_images']} held-out frames). "
-             "Yaw within tolerance: |yaw error| below the slot's ~0.7 deg yaw tolerance.", "",
-             source("encoder_probe", data), ""]
-            + md_table(("Weights", "Pretraining", "x MAE [mm]", "y MAE [mm]", "yaw MAE [deg]", "yaw p90 [deg]",
-                        "yaw within tolerance [%]"), rows))
+             f"features: fitted on {first['train_images']} HanDD frames, scored on held-out HanDD frames and, "
+             "zero-shot, on the test connectors (`python -m benchmarks.encoder_probe`). Bias: the mean error, "
+             "where a policy reading these features would park the plug. Yaw within tolerance: |yaw error| "
+             "below the slot's ~0.7 deg yaw tolerance. Held out: connectors the encoder's pretraining never "
+             "drew.", "", source("encoder_probe", data), ""]
+            + md_table(("Weights", "Pretraining", "Data", "Held out", "View", "Test connector", "x MAE [mm]",
+                        "y MAE [mm]", "yaw MAE [deg]", "bias x / y [mm] / yaw [deg]", "yaw within tolerance [%]"),
+                       rows))
 
 
 def section_classifier(results_dir: Path) -> list[str]:

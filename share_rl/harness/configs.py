@@ -68,6 +68,11 @@ PROFILES: dict[str, Profile] = {
 }
 
 
+#: Random-shift augmentation for every row: the paper's methods share one image pipeline, "cropped and
+#: downsampled to a local view, augmented with random shifts" (2 pre-encoded shifted copies per frame).
+DEFAULT_IMAGE_SHIFTS = 2
+
+
 @dataclass(frozen=True)
 class RowConfig:
     """One row of Table 1.
@@ -79,7 +84,8 @@ class RowConfig:
     :param demos: offline demonstrations loaded into the demo buffer (0 = none).
     :param interventions: the scripted corrective operator takes over during training.
     :param image_shifts: shifted copies of each frame encoded for random-shift augmentation
-        (0 = off, the Table-1 rows; see :class:`share_rl_algos.vision.EncodedImageWrapper`).
+        (:data:`DEFAULT_IMAGE_SHIFTS` for every row; 0 = off; see
+        :class:`share_rl_algos.vision.EncodedImageWrapper`).
     :param algo_kwargs: extra keyword arguments of the algorithm.
     :param description: one line for the Markdown table.
     :param base: for a variant outside Table 1, the row it changes (by one setting, which the
@@ -92,7 +98,7 @@ class RowConfig:
     vision: bool = True
     demos: int = 20
     interventions: bool = True
-    image_shifts: int = 0
+    image_shifts: int = DEFAULT_IMAGE_SHIFTS
     algo_kwargs: dict = field(default_factory=dict)
     description: str = ""
     base: str | None = None
@@ -135,9 +141,10 @@ _ROWS = (
 )
 ROWS: dict[str, RowConfig] = {r.row: r for r in _ROWS}
 
-#: SHaRe-RL variants outside Table 1, each the plain-BC SHaRe-RL (``SHaRe-RL_plain-bc``, the row's
-#: definition until the Q-filter won) with one setting changed (which RLPD preset, does random-shift
-#: augmentation help); run by ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
+#: SHaRe-RL variants outside Table 1, each with one setting changed from its ``base``: the plain-BC
+#: SHaRe-RL (``SHaRe-RL_plain-bc``, the row's definition until the Q-filter won) and the RLPD presets
+#: on top of it, and SHaRe-RL without random-shift augmentation; run by
+#: ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
 VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_plain-bc", "SHaRe-RL", algo_kwargs=dict(PLAIN_BC),
               description="SHaRe-RL with a plain (unfiltered) BC term", base="SHaRe-RL"),
@@ -147,9 +154,9 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_hil-serl-preset", "SHaRe-RL", algo_kwargs={**PLAIN_BC, "preset": "hil-serl"},
               description="plain-BC SHaRe-RL with HIL-SERL's preset (E 2, UTD 1, gamma 0.97)",
               base="SHaRe-RL_plain-bc"),
-    RowConfig("SHaRe-RL_shift-aug", "SHaRe-RL", image_shifts=2, algo_kwargs=dict(PLAIN_BC),
-              description="plain-BC SHaRe-RL with random-shift augmentation (2 pre-encoded shifted crops)",
-              base="SHaRe-RL_plain-bc"),
+    RowConfig("SHaRe-RL_no-shift-aug", "SHaRe-RL", image_shifts=0,
+              description="SHaRe-RL without random-shift augmentation (the Table-1 rows before it became the "
+                          "default)", base="SHaRe-RL"),
 )}
 
 #: SHaRe-RL variants for its missed cycle-time target (the policy inserts but slower than the

@@ -24,6 +24,7 @@ operator drove since the last evaluation.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import os
@@ -204,6 +205,8 @@ def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT, net: MP
     _check_net(cfg, net, folder)
     record = json.loads((folder / "result.json").read_text())
     if cfg.trains:
+        # the run's own settings: a row's defaults may have changed since it trained (its observation space did not)
+        cfg = dataclasses.replace(cfg, image_shifts=record.get("config", {}).get("image_shifts", 0))
         encoder = load_encoder() if cfg.vision else None
         model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
         eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,

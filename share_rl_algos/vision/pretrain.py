@@ -34,7 +34,7 @@ import torch as th
 from torch import nn
 
 import share_rl_envs  # noqa: F401  (headless GL before mujoco)
-from share_rl_algos.vision.resnet import ResNet10
+from share_rl_algos.vision.resnet import DEFAULT_WEIGHTS, ResNet10
 from share_rl_envs.sim.connectors import CONNECTORS, HANDD
 from share_rl_envs.sim.insertion_sim import InsertionSim, SimConfig
 from share_rl_envs.sim.procedural import HELD_OUT, Looks, random_connector
@@ -221,7 +221,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--per-connector", type=int, default=40, help="images per drawn connector (procedural data)")
     parser.add_argument("--norm", choices=("group", "batch"), default="batch", help="the encoder's normalisation")
     parser.add_argument("--stem", default=None, help="the encoder's stem (ResNet10's stem argument; default: its own)")
-    parser.add_argument("--out", type=Path, required=True, help=f"weights file (the shipped ones live in {WEIGHTS_DIR})")
+    parser.add_argument("--out", type=Path, default=WEIGHTS_DIR / DEFAULT_WEIGHTS[-1],
+                        help="weights file (default: the shipped one, which load_encoder() reads)")
     args = parser.parse_args(argv)
     th.set_num_threads(max(1, th.get_num_threads()))
     arch = {"norm": args.norm, **({"stem": args.stem} if args.stem else {})}

@@ -12,7 +12,7 @@ from share_rl.harness import table1, train
 from share_rl.harness.evaluation import evaluate
 from share_rl_algos.baselines import make_env
 from share_rl_envs.registration import env_id
-from share_rl.harness.configs import (CYCLE_TIME_VARIANTS, PAPER_TABLE1, PROFILES, ROWS, TEMPERATURE_VARIANTS, VARIANTS,
+from share_rl.harness.configs import (CYCLE_TIME_VARIANTS, DEFAULT_IMAGE_SHIFTS, PAPER_TABLE1, PROFILES, ROWS, TEMPERATURE_VARIANTS, VARIANTS,
                                Profile, changes_from_base, get_row, settings)
 
 # The paper's Table 1 columns (Structure, Demos, Interventions) for the learned rows.
@@ -74,7 +74,7 @@ def test_variants_stay_out_of_the_table_and_change_one_setting_of_their_base():
         assert len(changes_from_base(get_row(name))) == 1, (name, changes_from_base(get_row(name)))
     assert changes_from_base(get_row("SHaRe-RL_fixed-temperature_gamma-0.97")) == {"gamma": 0.97}
     assert changes_from_base(get_row("SHaRe-RL_no-interventions_fixed-temperature")) == {"ent_coef": 0.01}
-    assert changes_from_base(get_row("SHaRe-RL_shift-aug")) == {"image_shifts": 2}
+    assert changes_from_base(get_row("SHaRe-RL_no-shift-aug")) == {"image_shifts": 0}
     assert changes_from_base(get_row("SHaRe-RL")) == {}
     with pytest.raises(ValueError, match="shadow"):
         settings(dataclasses.replace(get_row("SHaRe-RL"), algo_kwargs={"demos": 3}))
@@ -97,9 +97,10 @@ def test_a_wall_budget_stops_training_and_a_spent_budget_stays_spent(tmp_path):
     assert again["env_steps"] == first["env_steps"]
 
 
-def test_shift_augmentation_variant_runs_with_shifted_demo_features(tmp_path):
-    result = train.run("SHaRe-RL_shift-aug", seed=0, profile="tiny", root=tmp_path, threads=1)
-    assert result["env_steps"] == PROFILES["tiny"].total_steps and result["config"]["image_shifts"] == 2
+def test_every_row_shifts_its_images_and_the_demos_carry_shifted_features(tmp_path):
+    assert {cfg.image_shifts for cfg in ROWS.values()} == {DEFAULT_IMAGE_SHIFTS} and DEFAULT_IMAGE_SHIFTS > 0
+    result = train.run("SHaRe-RL", seed=0, profile="tiny", root=tmp_path, threads=1)
+    assert result["env_steps"] == PROFILES["tiny"].total_steps and result["config"]["image_shifts"] == DEFAULT_IMAGE_SHIFTS
 
 
 def test_failed_rollouts_count_as_timeouts():

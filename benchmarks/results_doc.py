@@ -472,6 +472,28 @@ def section_encoder_probe(results_dir: Path) -> list[str]:
                        rows))
 
 
+def section_encoder_throughput(results_dir: Path) -> list[str]:
+    title = "Encoder throughput"
+    if not (results_dir / "encoder_throughput.json").is_file():
+        return absent(title, "encoder_throughput", "OMP_NUM_THREADS=1 python -m benchmarks.encoder_throughput")
+    data = load("encoder_throughput", results_dir)
+    rows = [[r["encoder"], r["norm"], f"`{r['stem']}`", mark(r["fused"]), r["weights"], r["threads"], r["batch"],
+             num(r["ms_per_frame"], 2), num(r.get("ms_per_frame_min"), 2), num(r["gflop_per_frame"], 3),
+             r["params"], mark(r.get("meets_target"))]
+            for r in sorted(data["records"], key=lambda r: (r["threads"], r["batch"]))]
+    return ([f"## {title}", "",
+             "Milliseconds per 128 × 128 wrist frame of the ResNet-10 encoder (`python -m "
+             "benchmarks.encoder_throughput`), all encoders timed in turns in one process: median (and fastest) "
+             "call over the batch. `shipped`: the shipped weights (GroupNorm, 7 × 7 stem) run as before the "
+             "fused path; fused: the input normalisation and BatchNorm folded into the convolutions, "
+             "channels-last, `inference_mode` (what `encode_images` runs for a frozen encoder; GroupNorm does "
+             "not fold). The other encoders have random weights (the cost does not depend on them). "
+             f"GFLOP: 2 × the convolutions' multiply-adds. Target: ≤ {num(data.get('target_ms_per_frame'), 1)} ms "
+             "per frame.", "", source("encoder_throughput", data), ""]
+            + md_table(("Encoder", "Norm", "Stem", "Fused", "Weights", "Threads", "Batch", "ms / frame",
+                        "Fastest ms / frame", "GFLOP / frame", "Parameters", "Meets target"), rows))
+
+
 def section_classifier(results_dir: Path) -> list[str]:
     data = load("classifier", results_dir)
     rows = [[f"`{k}`", num(v, 3) if isinstance(v, float) else v] for r in data["records"] for k, v in r.items()]
@@ -629,7 +651,8 @@ def section_faults(results_dir: Path) -> list[str]:
 
 SECTIONS = (section_table1, section_generalization, section_operators, section_collision, section_force_safety,
             section_interventions, section_throughput,
-            section_encoder_probe, section_classifier, section_variants, section_cycle_time, section_temperature,
+            section_encoder_probe, section_encoder_throughput, section_classifier, section_variants, section_cycle_time,
+            section_temperature,
             section_policy_gain, section_mpnet_inference, section_quick_learning, section_faults)
 
 

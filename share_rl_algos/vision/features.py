@@ -24,7 +24,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from share_rl_algos.vision.resnet import ResNet10, load_encoder
+from share_rl_algos.vision.resnet import ResNet10, inference_encoder, load_encoder
 
 FEATURE_KEY = "image_features"
 #: Encoded randomly shifted copies of the frame, ``(K, C, h, w)`` (only with ``image_shifts > 0``).
@@ -62,13 +62,21 @@ def spatial_embedding(fmap: th.Tensor, kernel: th.Tensor) -> th.Tensor:
     return out.permute(2, 0, 1).reshape(b, c * k)
 
 
+def encode_frames(encoder: ResNet10, frames: th.Tensor, chunk: int = 128) -> th.Tensor:
+    """``(N, 3, H, W)`` pixel tensors -> ``(N, C, h, w)`` feature maps, in chunks (bounded memory).
+
+    A frozen eval-mode :class:`ResNet10` (:func:`load_encoder`'s) runs as its cached fused,
+    channels-last copy (:func:`~share_rl_algos.vision.resnet.inference_encoder`, under ``inference_mode``)."""
+    net = inference_encoder(encoder)
+    with th.no_grad():
+        return th.cat([net(part) for part in frames.split(chunk)]) if len(frames) else net(frames)
+
+
 def encode_images(encoder: ResNet10, images: np.ndarray, chunk: int = 128) -> np.ndarray:
     """HWC uint8 images ``(N, H, W, 3)`` -> float32 feature maps ``(N, C, h, w)``, in chunks (bounded memory)."""
-    images = np.asarray(images)
-    with th.no_grad():
-        maps = [encoder(th.as_tensor(part).permute(0, 3, 1, 2)).numpy()
-                for part in np.array_split(images, max(1, len(images) // chunk))]
-    return np.concatenate(maps).astype(np.float32)
+    # (N, H, W, 3) permuted is (N, 3, H, W) in channels-last memory: what the fused encoder runs on, no copy
+    frames = th.as_tensor(np.asarray(images)).permute(0, 3, 1, 2)
+    return encode_frames(encoder, frames, chunk).numpy().astype(np.float32, copy=False)
 
 
 def encode_observations(observations: dict, encoder: ResNet10 | None, image_shifts: int = 0, max_shift: int = 4,
@@ -85,8 +93,7 @@ def encode_observations(observations: dict, encoder: ResNet10 | None, image_shif
         n = len(images)
         shifts = th.as_tensor(rng.integers(-max_shift, max_shift + 1, (n * image_shifts, 2)))
         frames = th.as_tensor(images).permute(0, 3, 1, 2).repeat_interleave(image_shifts, dim=0)
-        with th.no_grad():
-            maps = th.cat([encoder(part) for part in shift_images(frames, shifts).split(128)])
+        maps = encode_frames(encoder, shift_images(frames, shifts))
         out[SHIFTED_KEY] = maps.reshape(n, image_shifts, *maps.shape[1:]).numpy().astype(np.float32)
     return out
 

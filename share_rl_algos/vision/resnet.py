@@ -311,9 +311,10 @@ def inference_encoder(encoder: nn.Module) -> nn.Module:
 
 
 def weights_payload(encoder: ResNet10, record: dict | None = None) -> dict:
-    """What a weights file holds: the architecture (:meth:`ResNet10.arch`), fp16 ``state_dict`` and ``record``."""
-    return {**encoder.arch(), "state_dict": {k: v.half() for k, v in encoder.state_dict().items()},
-            "record": dict(record or {})}
+    """What a weights file holds: the architecture (:meth:`ResNet10.arch`), the ``state_dict`` (floats as
+    fp16; BatchNorm's integer batch count as it is) and ``record``."""
+    state = {k: v.half() if v.is_floating_point() else v for k, v in encoder.state_dict().items()}
+    return {**encoder.arch(), "state_dict": state, "record": dict(record or {})}
 
 
 def load_encoder(path: str | Path | None = None, frozen: bool = True) -> ResNet10:

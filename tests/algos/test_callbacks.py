@@ -48,7 +48,7 @@ def test_interrupted_write_keeps_the_previous_checkpoint(tmp_path, monkeypatch) 
 
 
 def test_task_metrics_are_logged_per_episode() -> None:
-    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v2", vision=False, max_episode_steps=5),
+    env = InterventionWrapper(gym.make("ShareRL/HanDD-AMP-v3", vision=False, max_episode_steps=5),
                               ScriptedOperator("expert"))
     model = RLPD("MultiInputPolicy", env, buffer_size=200, learning_starts=1000, seed=0)
     metrics = TaskMetricsCallback()

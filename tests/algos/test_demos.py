@@ -13,8 +13,8 @@ from share_rl_algos.vision import EncodedImageWrapper, SpatialEmbeddingExtractor
 from share_rl_algos.vision.features import FEATURE_KEY
 from share_rl_envs.hil.generate import generate
 
-NO_VISION = "ShareRL/HanDD-AMP-NoVision-v2"
-VISION = "ShareRL/HanDD-AMP-v2"
+NO_VISION = "ShareRL/HanDD-AMP-NoVision-v3"
+VISION = "ShareRL/HanDD-AMP-v3"
 
 
 def _model(env, **kwargs) -> RLPD:

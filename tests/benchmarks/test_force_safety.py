@@ -48,7 +48,7 @@ def test_force_safety_counts_only_amp2_samples(monkeypatch) -> None:
     monkeypatch.setattr(force_safety.gym, "make", make)
     monkeypatch.setattr(force_safety, "Adversary", OracleAdversary)
     monkeypatch.setattr(InsertionSim, "step", step)
-    record = force_safety.soak("ShareRL/HanDD-AMP-v2", "random", steps=40)
+    record = force_safety.soak("ShareRL/HanDD-AMP-v3", "random", steps=40)
     assert record["outcomes"].get("latched", 0) >= 1  # the exit step (AMP2 + snap-in + hold) was soaked
     assert max(record["peak_N"].values()) < POISON, "samples of the snap-in/hold were counted as AMP2's"
 

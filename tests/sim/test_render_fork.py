@@ -21,7 +21,7 @@ import numpy as np
 import gymnasium as gym
 import share_rl_envs  # noqa: F401
 
-ENV_ID = "ShareRL/HanDD-AMP-v2"
+ENV_ID = "ShareRL/HanDD-AMP-v3"
 
 def render_in_parent():
     env = gym.make(ENV_ID)

@@ -42,6 +42,11 @@ BAD_KWARGS = [
     ({"max_episode_steps": "90"}, TypeError, r"max_episode_steps must be an integer >= 1"),
     ({"max_episode_steps": 0}, ValueError, r"max_episode_steps must be an integer >= 1"),
     ({"render_size": 4}, ValueError, r"render_size must be an integer >= 16"),
+    # the local view: a (u, v, side) crop inside the full wrist view, or None for the full view
+    ({"camera_crop": 0.7}, ValueError, r"camera_crop=0.7 must be \(u, v, side\) fractions of the full view, e.g. "
+                                       r"\(0.5, 0.55, 0.7\), or None for the full view"),
+    ({"camera_crop": (0.2, 0.55, 0.7)}, ValueError, r"reaches outside the full view: need side/2 <= u, v <= 1 - side/2"),
+    ({"camera_crop": (0.5, 0.5, 0.0)}, ValueError, r"camera_crop side 0.0 must be in \[0.05, 1\]"),
     # one of a set of names
     ({"connector": "hanq"}, ValueError, r"unknown connector 'hanq'; valid choices: \['handd', 'twin_key', 'wide'\]"),
     ({"connector": None}, TypeError, r"connector must be a str, one of \['handd', 'twin_key', 'wide'\], got None"),
@@ -81,9 +86,9 @@ def test_bad_keyword_arguments_name_the_valid_values(env_cls, kwargs, error, mat
 
 def test_bad_keyword_arguments_through_gym_make() -> None:
     with pytest.raises(TypeError, match=r"vision must be a bool"):
-        gym.make("ShareRL/HanDD-AMP-v2", vision="no")
+        gym.make("ShareRL/HanDD-AMP-v3", vision="no")
     with pytest.raises(TypeError, match=r"success_classifier must be None or a callable"):
-        gym.make("ShareRL/HanDD-6DoF-v2", success_classifier="x")
+        gym.make("ShareRL/HanDD-6DoF-v3", success_classifier="x")
 
 
 def test_good_values_of_numpy_types_work_and_match_python_types() -> None:

@@ -16,7 +16,7 @@ from tests.conftest import window_process_env
 REPO = Path(__file__).resolve().parents[2]
 _SHOW = """
 import gymnasium as gym, share_rl_envs, pygame
-env = gym.make("ShareRL/HanDD-AMP-NoVision-v2", render_mode="human", render_size=96)
+env = gym.make("ShareRL/HanDD-AMP-NoVision-v3", render_mode="human", render_size=96)
 env.reset(seed=0)
 for _ in range(3):
     env.step(env.action_space.sample())
@@ -40,4 +40,4 @@ def test_human_render_without_a_display_says_how_to_get_one(monkeypatch) -> None
     for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
         monkeypatch.delenv(name, raising=False)
     with pytest.raises(DisplayError, match="xvfb-run.*rgb_array"):
-        gym.make("ShareRL/HanDD-AMP-NoVision-v2", render_mode="human")
+        gym.make("ShareRL/HanDD-AMP-NoVision-v3", render_mode="human")

@@ -14,6 +14,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import share_rl_envs
 from share_rl_envs.registration import OutdatedEnvWarning
+from share_rl_envs.sim.scene import LOCAL_VIEW
 
 NEWEST_IDS = share_rl_envs.ENV_IDS
 OLD_IDS = tuple(i for i in share_rl_envs.ALL_ENV_IDS if i not in NEWEST_IDS)
@@ -181,22 +182,36 @@ def test_rgb_array_render() -> None:
     assert frame.shape == (96, 96, 3) and frame.dtype == np.uint8 and frame.std() > 5
 
 
+#: The start of each version's change note, as the warnings quote it.
+CHANGE = {0: "beside the housing", 1: "the paper's cycle time", 2: "the wrist image is the paper's local view"}
+
+
 @pytest.mark.parametrize("old_id", OLD_IDS)
 def test_old_ids_make_an_env_and_warn_naming_the_newest_and_the_change(old_id: str) -> None:
     newest = old_id[: old_id.rindex("-v")] + f"-v{share_rl_envs.registration.NEWEST_VERSION}"
     version = int(old_id[old_id.rindex("-v") + 2:])
-    change = "beside the housing" if version == 0 else "the paper's cycle time"
-    with pytest.warns(OutdatedEnvWarning, match=rf"{old_id} .*newest version is {newest}\..*{change}"):
+    with pytest.warns(OutdatedEnvWarning, match=rf"{old_id} .*newest version is {newest}\..*{CHANGE[version]}"):
         env = gym.make(old_id)
     config = env.unwrapped.sim.config
     assert config.require_in_slot is (version > 0)
-    assert config.ft_bandwidth_hz is None and config.force_speed_limit is None and not env.unwrapped.paper_cycle_time
+    assert config.scene.camera_crop is None, "every version before v3 renders the full wrist view"
+    if version < 2:
+        assert config.ft_bandwidth_hz is None and config.force_speed_limit is None and not env.unwrapped.paper_cycle_time
+    else:
+        assert config.ft_bandwidth_hz is not None and config.force_speed_limit is not None and env.unwrapped.paper_cycle_time
     env.close()
 
 
 def test_the_named_v0_id_warns_naming_every_newer_version() -> None:
-    with pytest.warns(OutdatedEnvWarning, match="ShareRL/HanDD-AMP-v2.*v1: .*v2: "):
+    with pytest.warns(OutdatedEnvWarning, match="ShareRL/HanDD-AMP-v3.*v1: .*v2: .*v3: "):
         gym.make("ShareRL/HanDD-AMP-v0").close()
+
+
+def test_the_named_v2_id_warns_naming_only_v3() -> None:
+    with pytest.warns(OutdatedEnvWarning, match=r"ShareRL/Wide-6DoF-v2 \(camera_crop=None\).*newest version is "
+                                                r"ShareRL/Wide-6DoF-v3\. Changed since: v3: [^;]*\.$") as record:
+        gym.make("ShareRL/Wide-6DoF-v2").close()
+    assert "v2: " not in str(record[0].message)
 
 
 @pytest.mark.parametrize("env_id", NEWEST_IDS)
@@ -204,7 +219,8 @@ def test_newest_ids_do_not_warn(env_id: str) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error", OutdatedEnvWarning)
         env = gym.make(env_id, vision=False)
-    assert env.unwrapped.sim.config.require_in_slot is True
+    config = env.unwrapped.sim.config
+    assert config.require_in_slot is True and config.scene.camera_crop == LOCAL_VIEW
     env.close()
 
 

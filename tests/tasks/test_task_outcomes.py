@@ -20,8 +20,8 @@ def run_episode(env, policy, seed: int):
     return info, reward, terminated, truncated, steps
 
 
-@pytest.mark.parametrize(("env_id", "oracle"), [("ShareRL/HanDD-AMP-v2", AMPOracle),
-                                                ("ShareRL/HanDD-6DoF-v2", SixDoFOracle)])
+@pytest.mark.parametrize(("env_id", "oracle"), [("ShareRL/HanDD-AMP-v3", AMPOracle),
+                                                ("ShareRL/HanDD-6DoF-v3", SixDoFOracle)])
 def test_privileged_oracle_succeeds_with_the_papers_reset_noise(env_id, oracle) -> None:
     env = gym.make(env_id, vision=False)
     policy = oracle(env)
@@ -34,7 +34,7 @@ def test_privileged_oracle_succeeds_with_the_papers_reset_noise(env_id, oracle) 
             assert info["cycle_time"] > 0.5
 
 
-@pytest.mark.parametrize("env_id", ["ShareRL/HanDD-AMP-v2", "ShareRL/HanDD-6DoF-v2"])
+@pytest.mark.parametrize("env_id", ["ShareRL/HanDD-AMP-v3", "ShareRL/HanDD-6DoF-v3"])
 def test_random_actions_rarely_succeed_and_truncate_at_the_horizon(env_id) -> None:
     env = gym.make(env_id, vision=False)
     rng = np.random.default_rng(0)
@@ -47,7 +47,7 @@ def test_random_actions_rarely_succeed_and_truncate_at_the_horizon(env_id) -> No
 
 
 def test_dense_reward_is_negative_distance_to_the_seat() -> None:
-    env = gym.make("ShareRL/HanDD-AMP-v2", vision=False, reward="dense")
+    env = gym.make("ShareRL/HanDD-AMP-v3", vision=False, reward="dense")
     env.reset(seed=0)
     _, reward, _, _, info = env.step(np.zeros(3))
     z = env.unwrapped.sim.tcp_pose6()[2]
@@ -56,7 +56,7 @@ def test_dense_reward_is_negative_distance_to_the_seat() -> None:
 
 
 def test_physics_blow_up_truncates_with_a_flag_and_finite_obs(monkeypatch) -> None:
-    env = gym.make("ShareRL/HanDD-AMP-v2", vision=False)
+    env = gym.make("ShareRL/HanDD-AMP-v3", vision=False)
     obs, _ = env.reset(seed=0)
     sim = env.unwrapped.sim
     monkeypatch.setattr(sim, "is_unstable", lambda: True)
@@ -68,7 +68,7 @@ def test_physics_blow_up_truncates_with_a_flag_and_finite_obs(monkeypatch) -> No
 @pytest.mark.parametrize("limiter", ["adaptive", "static", "reference_error"])
 def test_applied_wrench_never_exceeds_the_active_limit(limiter) -> None:
     """2000 random/adversarial steps: at every limiter tick |applied| <= limit (500 Hz law, C-side clamp)."""
-    env = gym.make("ShareRL/HanDD-6DoF-v2", vision=False, limiter=limiter)
+    env = gym.make("ShareRL/HanDD-6DoF-v3", vision=False, limiter=limiter)
     rng = np.random.default_rng(1)
     steps = 0
     worst = -np.inf

@@ -63,7 +63,7 @@ def make_env(name: str, vision: bool = True, connector: str = "handd", training:
 
 
 def env_id(name: str, connector: str = "handd") -> str:
-    """The registered id of baseline ``name``'s env (the newest version, e.g. ``ShareRL/HanDD-AMP-v2``)."""
+    """The registered id of baseline ``name``'s env (the newest version, e.g. ``ShareRL/HanDD-AMP-v3``)."""
     from share_rl_envs.registration import env_id as task_env_id
 
     return task_env_id(connector, _spec(name)["env"])

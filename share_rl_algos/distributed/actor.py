@@ -27,7 +27,7 @@ EnvFactory = Union[str, Callable[[], gym.Env]]
 
 
 def make_env(factory: EnvFactory) -> gym.Env:
-    """Build an env from a factory: a callable, or a Gymnasium id (``"share_rl_envs:ShareRL/HanDD-AMP-v2"``)."""
+    """Build an env from a factory: a callable, or a Gymnasium id (``"share_rl_envs:ShareRL/HanDD-AMP-v3"``)."""
     try:  # headless GL before any MuJoCo import (share_rl_envs sets MUJOCO_GL=egl when unset)
         import share_rl_envs  # noqa: F401
     except ImportError:  # pragma: no cover - share_rl_algos also trains on stock Gymnasium envs

@@ -17,7 +17,7 @@ Everything is written into a hidden staging folder under ``--out`` and renamed i
 end (the dataset folder last), so a failure or Ctrl-C leaves no partial output. An existing
 output is never replaced without ``--overwrite``.
 
-    python -m share_rl_envs.hil.generate --out data/ [--env ShareRL/HanDD-AMP-v2] [--demos 20] [--overwrite]
+    python -m share_rl_envs.hil.generate --out data/ [--env ShareRL/HanDD-AMP-v3] [--demos 20] [--overwrite]
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ pygame (``pip install "pygame>=2.5"``; nothing else in the package imports it) a
 display backend: leave ``MUJOCO_GL`` unset (or ``glfw``), as ``MUJOCO_GL=egl`` cannot share a
 process with an X11 window.
 
-    python -m share_rl_envs.hil.teleop --env ShareRL/HanDD-AMP-v2 --device keyboard --record data/ --episodes 5
+    python -m share_rl_envs.hil.teleop --env ShareRL/HanDD-AMP-v3 --device keyboard --record data/ --episodes 5
 """
 
 from __future__ import annotations

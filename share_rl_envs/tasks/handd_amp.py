@@ -1,4 +1,4 @@
-"""``ShareRL/HanDD-AMP-v2``: the paper's structured insertion task (the learned primitive AMP2)."""
+"""``ShareRL/HanDD-AMP-v3``: the paper's structured insertion task (the learned primitive AMP2)."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ class HanDDAMPEnv(InsertionEnv):
 
     | key | shape | content |
     | --- | --- | --- |
-    | `image` | (128, 128, 3) uint8 | wrist camera, local view of the slot (absent with `vision=False`) |
+    | `image` | (128, 128, 3) uint8 | wrist camera, the paper's local view: a crop of the full wrist view around the plug's tip and the slot's mouth (`camera_crop`; absent with `vision=False`) |
     | `state` | (2, 9) float32 | 2 stacked frames of TCP pose without the learned axes' absolute positions (z [mm], a, b [deg]) + twist (vx, vy, vz [mm/s], wa, wb, wc [deg/s]) |
     | `wrench` | (2, 6) float32 | 2 stacked F/T readings (the latest 500 Hz sample, 200 Hz bandwidth, noise), reaction on the tool, task frame about the TCP [N, Nm]; +z when pressing down |
 
@@ -80,8 +80,11 @@ class HanDDAMPEnv(InsertionEnv):
     v1's pure force law), `position_speed_limit` (m/s; `None` = v1's stepped position targets),
     `bounded_velocity_lead` (`False` = v1's lead), `level_on_approach`
     (`False` = v1's MP1, which keeps the reset tilt), `paper_cycle_time` (`False` = v1's
-    `cycle_time`, everything up to the episode end). The arguments of an older version together
-    give its behaviour and warn (`OutdatedEnvWarning`).
+    `cycle_time`, everything up to the episode end), `camera_crop` (the part of the full 55 deg
+    wrist view that `image` shows, `(u, v, side)` fractions of its width and height: centre, u right
+    and v down, and side; default `share_rl_envs.sim.scene.LOCAL_VIEW` = `(0.5, 0.55, 0.7)`; `None` =
+    v2's full view). The arguments of an older version together give its behaviour and warn
+    (`OutdatedEnvWarning`).
 
     `net` (default `None`: the paper's hand-written net above): another MP-Net with exactly one
     learned primitive (an `MPNet`, its dict, YAML/JSON text or a path), e.g. one inferred from
@@ -93,16 +96,20 @@ class HanDDAMPEnv(InsertionEnv):
     ## Version history
     (the table in `share_rl_envs/registration.py`; every version stays registered)
     - v0: initial release. Still made, with its own success check (`require_in_slot=False`), and
-      warns (`OutdatedEnvWarning`) naming v1.
+      warns (`OutdatedEnvWarning`) naming the newest id and every change since (so do v1 and v2).
     - v1: success needs the plug inside the slot (centre within 1 mm of the slot axis at full depth);
       v0 also counted a plug pushed down beside the housing, where no latch is touched, as inserted.
-      Still made, and warns naming v2.
+      Still made, with its own behaviour.
     - v2: the paper's cycle time (to the success condition; a failure counts the horizon), and
       contact forces bounded at impact: a 500 Hz F/T stream through a 200 Hz low-pass, FORCE axes
       at most 10 mm/s in free space (a -50 N push met the housing with 143 N, now 13 N), position
       targets interpolated at 10 mm/s (a 10 mm target step hit a stop with 161 N, now 12 N), velocity
       targets lead by at most the contact force, MP1 levels a and b (v1 rotated a plug resting on
-      a corner at AMP2's start: 74 N on TwinKey).
+      a corner at AMP2's start: 74 N on TwinKey). Still made, with its own behaviour.
+    - v3: the wrist image is the paper's local view, a crop of the full view around the plug's tip
+      and the slot's mouth (`camera_crop=LOCAL_VIEW`, rendered at 128 x 128 through the camera's
+      intrinsics); v2 showed the full 55 deg view (`camera_crop=None`). Only the image changed: a
+      `vision=False` rollout is the same in v2 and v3 (docs/environments.md, "The local view").
     """
 
     def __init__(self, net: MPNet | dict | str | Path | None = None, **kwargs) -> None:

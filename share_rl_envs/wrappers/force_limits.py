@@ -1,6 +1,6 @@
 """Force-limit wrappers: install a limiter in the 500 Hz loop of a ShareRL env and report its statistics.
 
-    env = AdaptiveForceLimit(gymnasium.make("ShareRL/HanDD-AMP-v2"), f_star=4.0)
+    env = AdaptiveForceLimit(gymnasium.make("ShareRL/HanDD-AMP-v3"), f_star=4.0)
 
 The limiter runs inside the simulation's control loop (100 Hz by default, the
 impedance law at 500 Hz), so the policy cannot bypass it. Each step's ``info``

@@ -1,7 +1,7 @@
 """The AMP env with any MP-Net in place of the hand-written HanDD net (e.g. an inferred one).
 
 :class:`InferredNetEnv` is ``ShareRL/HanDD-AMP`` made with a ``net`` (the registered ids take the
-same argument: ``gym.make("ShareRL/HanDD-AMP-v2", net="net.yaml")``): same cell, reset,
+same argument: ``gym.make("ShareRL/HanDD-AMP-v3", net="net.yaml")``): same cell, reset,
 observations, rewards, success and cycle time; the scripted primitives, the learned primitive, the
 action space and the horizon come from the net. ``reset()`` runs the net's scripted primitives from
 its start to its learned primitive, ``step()`` drives the learned primitive with the action (its

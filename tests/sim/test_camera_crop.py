@@ -153,3 +153,19 @@ def test_the_v3_image_is_the_local_view_of_v2s() -> None:
     assert np.abs(v3 - v2).mean() > 20, "v3 must not render v2's full view"
     v2_large = _reset_image("ShareRL/HanDD-AMP-v2", 3, image_size=FULL_PX)
     assert np.abs(v3 - crop_of_full_view(v2_large, LOCAL_VIEW)).mean() < 4.0
+
+
+def test_only_the_image_changed_from_v2() -> None:
+    """v3 changes the camera alone: without the image, v2 and v3 roll out the same, bit for bit."""
+    actions = np.random.default_rng(0).uniform(-1, 1, (6, 3))
+    rollouts = []
+    for env_id in ("ShareRL/HanDD-AMP-v2", "ShareRL/HanDD-AMP-v3"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", OutdatedEnvWarning)
+            env = gym.make(env_id, vision=False)
+        steps = [env.reset(seed=2)[0]] + [env.step(a)[0] for a in actions]
+        rollouts.append(steps)
+        env.close()
+    for old, new in zip(*rollouts):
+        for key in old:
+            np.testing.assert_array_equal(old[key], new[key])

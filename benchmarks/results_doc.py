@@ -276,18 +276,23 @@ def section_generalization(results_dir: Path) -> list[str]:
     data = load("generalization", results_dir)
     lines = ["## Zero-shot generalization", "",
              "SHaRe-RL policies trained on the HanDD connector, evaluated without further training on "
-             "the unseen `wide` and `twin_key` connectors (20 rollouts per seed).", "",
+             "the unseen `wide` and `twin_key` connectors (20 rollouts per seed). Source `table1`: the "
+             "Table-1 runs; `zero_shot`: `python -m benchmarks.zero_shot` (targets: ≥ 80 % on each unseen "
+             "connector, HanDD ≥ 95 %). Encoder: the frozen image encoder's weights.", "",
              source("generalization", data), ""]
     order = {"handd": 0, "wide": 1, "twin_key": 2}
-    for profile in profiles_of(data["records"]):
-        records = [r for r in data["records"] if r["profile"] == profile]
+    runs: dict[tuple, list[dict]] = {}
+    for r in data["records"]:
+        key = (r.get("source", "table1"), r["profile"], env_versions([r]), r.get("encoder") or "resnet10_handd.pt")
+        runs.setdefault(key, []).append(r)
+    for (origin, profile, versions, encoder), records in sorted(runs.items()):
         grouped = group(records, "connector")
         rows = [[f"`{c}`", grouped[c][0]["trained_on"], pm([r["success_rate"] for r in grouped[c]], 100, 0),
                  pm([r["cycle_time_s"] for r in grouped[c]], 1, 1, per_seed=False)]
                 for c in sorted(grouped, key=lambda c: (order.get(c, 9), c))]
-        lines += [f"Profile `{profile}`:", ""]
+        lines += [f"Source `{origin}`, profile `{profile}`, envs {versions}, encoder `{encoder}`:", ""]
         lines += md_table(("Connector", "Trained on", "Success [%]", "Time [s]"), rows)
-    return lines
+    return lines + figure(results_dir, "zero_shot.png", "zero-shot success on the unseen connectors")
 
 
 def percent(value: float | None, digits: int = 0) -> str:

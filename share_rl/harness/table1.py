@@ -228,14 +228,26 @@ def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_D
               "averages successful rollouts only.\n\n")
     (results_dir / "table1.md").write_text(header + "\n".join(sections.values()))
 
-    gen = []
-    for r in results:
-        if r["row"] == "SHaRe-RL":
-            trained = {"connector": "handd", **{k: r[k] for k in ("success_rate", "cycle_time_s", "episodes")}}
-            gen += [{**{k: g[k] for k in ("connector", "success_rate", "cycle_time_s", "episodes")},
-                     "seed": r["seed"], "profile": profile, "trained_on": "handd"}
-                    for g in [trained, *r.get("generalization", [])]]
-    merge_results("generalization", gen, same_profile, results_dir)
+    gen = [g for r in results if r["row"] == "SHaRe-RL" for g in generalization_records(r)]
+    merge_results("generalization", gen, lambda r: same_profile(r) and r.get("source", "table1") == "table1",
+                  results_dir)
+
+
+def generalization_records(result: dict, source: str = "table1") -> list[dict]:
+    """A SHaRe-RL run's ``generalization.json`` records: its final evaluation on HanDD (the connector it
+    trained on) and on each unseen connector, zero-shot.
+
+    :param source: what ran it (``table1`` or ``zero_shot``); a collect replaces only its own records.
+    """
+    from share_rl_envs.registration import env_id
+
+    version = int(env_version(result).lstrip("v"))
+    trained = {"connector": "handd", **{k: result[k] for k in ("success_rate", "cycle_time_s", "episodes")}}
+    return [{"env_id": env_id(g["connector"], "AMP", version=version),
+             **{k: g.get(k) for k in ("connector", "success_rate", "cycle_time_s", "episodes")},
+             "seed": result["seed"], "profile": result["profile"], "row": result["row"], "trained_on": "handd",
+             "encoder": result.get("encoder"), "train_git_revs": result.get("train_git_revs"), "source": source}
+            for g in [trained, *result.get("generalization", [])]]
 
 
 def main(argv: list[str] | None = None) -> None:

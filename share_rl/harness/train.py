@@ -51,6 +51,7 @@ from share_rl_algos.common.callbacks import (CheckpointCallback, TaskMetricsCall
 from share_rl_algos.common.callbacks import resume as resume_checkpoint
 from share_rl_algos.common.demos import demo_root_for, load_scripted_demos
 from share_rl_algos.vision import load_encoder
+from share_rl_algos.vision.resnet import DEFAULT_WEIGHTS
 
 #: Where runs and generated demos go, relative to the current folder.
 RUN_ROOT = Path("runs") / "table1"
@@ -262,6 +263,8 @@ def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, r
     record = {"row": row, "seed": seed, "profile": profile, "env_id": env_id(cfg.learner or "SHaRe-RL"),
               "threads": threads, "jobs": jobs, "config": asdict(cfg),
               "profile_config": asdict(prof), **result}
+    if cfg.trains and cfg.vision:
+        record["encoder"] = DEFAULT_WEIGHTS[-1]  # the frozen encoder's weights file (load_encoder's default)
     if net is not None:
         record["net"] = {"name": net.name, "fingerprint": net_fingerprint(net), "net": net.to_dict()}
     return _write_result(folder, record)

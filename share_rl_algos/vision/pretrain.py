@@ -34,7 +34,7 @@ import torch as th
 from torch import nn
 
 import share_rl_envs  # noqa: F401  (headless GL before mujoco)
-from share_rl_algos.vision.resnet import DEFAULT_WEIGHTS, ResNet10
+from share_rl_algos.vision.resnet import DEFAULT_WEIGHTS, STEMS, ResNet10, weights_payload
 from share_rl_envs.sim.connectors import CONNECTORS, HANDD
 from share_rl_envs.sim.insertion_sim import InsertionSim, SimConfig
 from share_rl_envs.sim.procedural import HELD_OUT, Looks, random_connector
@@ -219,13 +219,14 @@ def main(argv: list[str] | None = None) -> None:
                              "variants: the earlier recipe (full views, HanDD + the named variants)")
     parser.add_argument("--handd-share", type=float, default=0.3, help="share of HanDD images (procedural data)")
     parser.add_argument("--per-connector", type=int, default=40, help="images per drawn connector (procedural data)")
-    parser.add_argument("--norm", choices=("group", "batch"), default="batch", help="the encoder's normalisation")
-    parser.add_argument("--stem", default=None, help="the encoder's stem (ResNet10's stem argument; default: its own)")
+    # BatchNorm and the 4 x 4 patchify stem fold into a fast inference network (ResNet10.fused)
+    parser.add_argument("--norm", choices=("group", "batch"), default="batch", help="normalisation (default: batch)")
+    parser.add_argument("--stem", choices=STEMS, default="patch4", help="the stem (default: patch4)")
     parser.add_argument("--out", type=Path, default=WEIGHTS_DIR / DEFAULT_WEIGHTS[-1],
                         help="weights file (default: the shipped one, which load_encoder() reads)")
     args = parser.parse_args(argv)
     th.set_num_threads(max(1, th.get_num_threads()))
-    arch = {"norm": args.norm, **({"stem": args.stem} if args.stem else {})}
+    arch = {"norm": args.norm, "stem": args.stem}
     t0 = time.perf_counter()
     if args.data == "procedural":
         images, labels, recipe = collect_procedural(args.images, args.seed, handd_share=args.handd_share,
@@ -239,10 +240,9 @@ def main(argv: list[str] | None = None) -> None:
     else:
         encoder, record = train_contrastive(images, args.epochs, args.seed, arch=arch)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    payload = {"widths": list(encoder.widths), **arch,
-               "state_dict": {k: v.half() for k, v in encoder.state_dict().items()},
-               "record": {"objective": args.objective, **record, **recipe, "images": args.images,
-                          "epochs": args.epochs, "seed": args.seed, "seconds": time.perf_counter() - t0}}
+    payload = weights_payload(encoder, {"objective": args.objective, **record, **recipe, "images": args.images,
+                                        "epochs": args.epochs, "seed": args.seed,
+                                        "seconds": time.perf_counter() - t0})
     th.save(payload, args.out)
     print(f"wrote {args.out} ({args.out.stat().st_size / 1e6:.1f} MB) in {time.perf_counter() - t0:.0f} s")
 

@@ -195,7 +195,7 @@ def outdated_version(settings: Mapping[str, Any]) -> Version | None:
     :param settings: the env's arguments, at least those named in the old versions' ``kwargs``.
     """
     for version in VERSIONS[:-1]:
-        if version.kwargs and all(settings.get(k) == v for k, v in version.kwargs.items()):
+        if version.kwargs and all(k in settings and settings[k] == v for k, v in version.kwargs.items()):
             return version
     return None
 

@@ -86,11 +86,16 @@ LOCAL_VIEW = (0.5, 0.55, 0.7)
 
 def check_crop(crop) -> tuple[float, float, float]:
     """``crop`` as ``(u, v, side)`` floats, or ``ValueError`` naming what is wrong (and how to fix it)."""
+    wrong = ValueError(f"camera_crop={crop!r} must be (u, v, side) fractions of the full view, e.g. {LOCAL_VIEW}, "
+                       "or None for the full view (three finite numbers)")
+    if isinstance(crop, (str, bytes)) or any(isinstance(c, (str, bytes)) for c in np.atleast_1d(np.asarray(crop, dtype=object))):
+        raise wrong
     try:
         u, v, side = (float(c) for c in crop)
     except (TypeError, ValueError):
-        raise ValueError(f"camera_crop={crop!r} must be (u, v, side) fractions of the full view, e.g. "
-                         f"{LOCAL_VIEW}, or None for the full view") from None
+        raise wrong from None
+    if not np.isfinite([u, v, side]).all():
+        raise wrong
     if not 0.05 <= side <= 1.0:
         raise ValueError(f"camera_crop side {side!r} must be in [0.05, 1] (a fraction of the full view)")
     if min(u, v) - side / 2 < -1e-9 or max(u, v) + side / 2 > 1 + 1e-9:

@@ -21,20 +21,20 @@ def test_shipped_encoder_is_frozen_and_small() -> None:
 
 
 def test_cached_features_equal_direct_encoding() -> None:
-    base = gym.make("ShareRL/HanDD-AMP-v2")
-    env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v2"))
+    base = gym.make("ShareRL/HanDD-AMP-v3")
+    env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v3"))
     raw, _ = base.reset(seed=3)
     obs, _ = env.reset(seed=3)
     assert "image" not in obs and obs["image_features"].shape == (128, 4, 4)
     with th.no_grad():
         direct = env.encoder(th.as_tensor(raw["image"]).permute(2, 0, 1)[None])[0].numpy()
-    # equal up to float32 summation order (batched vs single-frame memory layout)
-    np.testing.assert_allclose(obs["image_features"], direct, rtol=1e-5, atol=2e-5)
+    # equal up to float32 summation order (the fused channels-last inference network vs the module)
+    np.testing.assert_allclose(obs["image_features"], direct, rtol=1e-5, atol=1e-4)
     assert env.observation_space["image_features"].contains(obs["image_features"])
 
 
 def test_encoder_stays_frozen_through_training() -> None:
-    env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v2"))
+    env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v3"))
     before = {k: v.clone() for k, v in env.encoder.state_dict().items()}
     model = RLPD("MultiInputPolicy", env, buffer_size=200, learning_starts=10, batch_size=16, gradient_steps=1,
                  policy_kwargs={"features_extractor_class": SpatialEmbeddingExtractor})
@@ -59,7 +59,7 @@ def test_bad_weights_fail_clearly(tmp_path) -> None:
 
 def test_wrapper_needs_an_image() -> None:
     with pytest.raises(ValueError, match="'image' key"):
-        EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-NoVision-v2"))
+        EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-NoVision-v3"))
 
 
 # --------------------------------------------------------------------------- random-shift augmentation
@@ -79,8 +79,8 @@ def test_shift_images_matches_an_edge_padded_reference() -> None:
 
 
 def test_shifted_features_are_encodings_of_shifted_frames_and_leave_the_env_alone() -> None:
-    plain = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v2"))
-    shifted = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v2"), image_shifts=3, seed=1)
+    plain = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v3"))
+    shifted = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v3"), image_shifts=3, seed=1)
     obs_plain, _ = plain.reset(seed=4)
     obs, _ = shifted.reset(seed=4)
     assert shifted.observation_space.contains(obs) and obs[SHIFTED_KEY].shape == (3, 128, 4, 4)
@@ -89,7 +89,7 @@ def test_shifted_features_are_encodings_of_shifted_frames_and_leave_the_env_alon
     np.testing.assert_array_equal(obs[FEATURE_KEY], obs_plain[FEATURE_KEY])
     assert not np.allclose(obs[SHIFTED_KEY][0], obs[FEATURE_KEY])
     # each shifted map is the encoding of the frame moved by one of the allowed shifts
-    raw, _ = gym.make("ShareRL/HanDD-AMP-v2").reset(seed=4)
+    raw, _ = gym.make("ShareRL/HanDD-AMP-v3").reset(seed=4)
     frame = th.as_tensor(raw["image"]).permute(2, 0, 1)[None]
     with th.no_grad():
         candidates = {(dy, dx): shifted.encoder(shift_images(frame, th.tensor([[dy, dx]])))[0].numpy()
@@ -120,11 +120,11 @@ def test_extractor_reads_a_random_shift_in_training_and_the_unshifted_map_otherw
 
 def test_a_seeded_reset_reseeds_the_shifts() -> None:
     # A resumed run resets its envs with new seeds; its shifts must not replay the first run's.
-    raw, _ = gym.make("ShareRL/HanDD-AMP-v2").reset(seed=0)
+    raw, _ = gym.make("ShareRL/HanDD-AMP-v3").reset(seed=0)
     batch = {k: np.asarray(v)[None] for k, v in raw.items()}  # one fixed frame, shifted by each wrapper
 
     def shifts_after_reset(reset_seed: int) -> np.ndarray:
-        env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v2"), image_shifts=2, seed=0)
+        env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v3"), image_shifts=2, seed=0)
         env.reset(seed=reset_seed)
         return env.encode_batch(batch)[SHIFTED_KEY]
 
@@ -135,11 +135,11 @@ def test_a_seeded_reset_reseeds_the_shifts() -> None:
 def test_rlpd_trains_with_shifted_features_and_demos() -> None:
     from share_rl_algos import DemoOnlineReplayBuffer
 
-    env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v2"), image_shifts=1, seed=0)
+    env = EncodedImageWrapper(gym.make("ShareRL/HanDD-AMP-v3"), image_shifts=1, seed=0)
     model = RLPD("MultiInputPolicy", env, buffer_size=300, learning_starts=10, batch_size=16, gradient_steps=1,
                  replay_buffer_class=DemoOnlineReplayBuffer,
                  policy_kwargs={"features_extractor_class": SpatialEmbeddingExtractor})
-    raw_env = gym.make("ShareRL/HanDD-AMP-v2")
+    raw_env = gym.make("ShareRL/HanDD-AMP-v3")
     frames = [raw_env.reset(seed=0)[0]] + [raw_env.step(raw_env.action_space.sample())[0] for _ in range(4)]
     batch = {k: np.stack([f[k] for f in frames]) for k in frames[0]}
     encoded = env.encode_batch(batch)  # how demo datasets get the wrapper's layout

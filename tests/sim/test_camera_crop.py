@@ -99,7 +99,7 @@ def test_crop_intrinsics_scale_the_sensor_and_shift_the_principal_point() -> Non
         # a bad side: its range
         ((0.5, 0.5, 0.0), r"camera_crop side 0.0 must be in \[0.05, 1\] \(a fraction of the full view\)"),
         ((0.5, 0.5, 1.5), r"camera_crop side 1.5 must be in \[0.05, 1\]"),
-        ((0.5, 0.5, float("nan")), r"camera_crop side nan must be in \[0.05, 1\]"),
+        ((0.5, 0.5, float("nan")), r"camera_crop=.*three finite numbers"),
         # the wrong type or length: the expected form, an example and the way back to the full view
         (0.7, r"camera_crop=0.7 must be \(u, v, side\) fractions of the full view, e.g. \(0.5, 0.55, 0.7\), "
               r"or None for the full view"),
@@ -118,11 +118,11 @@ def test_bad_crops_name_the_problem_and_the_fix(crop, match) -> None:
         gym.make("ShareRL/HanDD-AMP-v3", camera_crop=crop)
 
 
-@pytest.mark.xfail(strict=True, reason="check_crop lets a NaN centre through (NaN comparisons are False); "
-                                       "remove this mark once it refuses non-finite values")
-def test_a_nan_centre_is_refused() -> None:
-    with pytest.raises(ValueError, match="camera_crop"):
+def test_a_nan_centre_and_number_strings_are_refused() -> None:
+    with pytest.raises(ValueError, match="camera_crop.*finite"):
         check_crop((float("nan"), 0.5, 0.7))
+    with pytest.raises(ValueError, match="camera_crop"):
+        check_crop(("0.5", "0.5", "0.5"))
 
 
 def test_good_crops_come_back_as_floats() -> None:

@@ -52,7 +52,7 @@ def test_a_run_on_another_net_has_its_own_folder_demos_and_record(tmp_path, monk
     assert record["net"]["fingerprint"] == train.net_fingerprint(net)
     assert MPNet.from_json(folder / "net.json").to_dict() == net.to_dict()
     demo_folders = [p.name for p in (tmp_path / "demos").iterdir()]
-    assert demo_folders == [f"demos_HanDD-AMP-v2_handd_edited-{train.net_fingerprint(net)}"]
+    assert demo_folders == [f"demos_{env_id('handd', 'AMP').split('/')[1]}_handd_edited-{train.net_fingerprint(net)}"]
     assert table1.load_results("tiny", tmp_path) == []  # not a Table-1 run
 
     with pytest.raises(ValueError, match="another version of net 'handd_edited'.*--restart"):

@@ -91,8 +91,10 @@ def score(model: nn.Module, features: np.ndarray, labels: np.ndarray) -> dict:
 
 
 def view_of(payload: dict) -> str:
-    """The view an encoder was pretrained for: ``full`` for the earlier recipe (no ``data`` in its record)."""
-    return "local" if payload.get("record", {}).get("data", "variants") == "procedural" else "full"
+    """The view an encoder is for: its record's ``view``, else ``local`` for the procedural recipe and
+    ``full`` for the earlier one (no ``data`` in its record)."""
+    record = payload.get("record", {})
+    return record.get("view") or ("local" if record.get("data", "variants") == "procedural" else "full")
 
 
 def main() -> None:

@@ -32,6 +32,7 @@ from torch import nn
 
 from share_rl_algos.vision import SpatialEmbeddingExtractor, load_encoder
 from share_rl_algos.vision.features import FEATURE_KEY, encode_images
+from share_rl_algos.vision.resnet import DEFAULT_WEIGHTS
 import share_rl_envs  # noqa: F401  (headless GL before mujoco)
 from share_rl_envs._assets import asset_path
 from share_rl_envs.sim.insertion_sim import InsertionSim, SimConfig
@@ -99,7 +100,7 @@ def view_of(payload: dict) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--weights", type=Path, nargs="+", default=[asset_path("weights", "resnet10_handd.pt")])
+    parser.add_argument("--weights", type=Path, nargs="+", default=[asset_path(*DEFAULT_WEIGHTS)])
     parser.add_argument("--images", type=int, default=4000, help="HanDD frames (a quarter held out for the test)")
     parser.add_argument("--test-images", type=int, default=1000, help="frames per test connector")
     parser.add_argument("--test-connectors", nargs="+", default=["wide", "twin_key"])

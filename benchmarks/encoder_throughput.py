@@ -38,7 +38,11 @@ import torch as th
 from torch import nn
 
 from share_rl.results import write_results
-from share_rl_algos.vision.resnet import DEFAULT_WEIGHTS, ResNet10, load_encoder
+from share_rl_algos.vision.resnet import ResNet10, load_encoder
+from share_rl_envs._assets import asset_path
+
+#: Today's encoder before the fast one: the baseline every variant is timed beside.
+BASELINE_WEIGHTS = "resnet10_handd.pt"
 
 TARGET_MS_PER_FRAME = 2.0
 IMAGE_SIZE = 128
@@ -67,9 +71,9 @@ def unfused_call(encoder: ResNet10) -> Callable[[th.Tensor], th.Tensor]:
 
 def candidates(seed: int) -> list[Candidate]:
     """The shipped encoder (unfused and fused) and the random-weight variants (unfused and fused)."""
-    shipped = load_encoder()
-    out = [Candidate("shipped", shipped, False, DEFAULT_WEIGHTS[-1], unfused_call(shipped)),
-           Candidate("shipped (fused)", shipped, True, DEFAULT_WEIGHTS[-1], shipped.fused())]
+    shipped = load_encoder(asset_path("weights", BASELINE_WEIGHTS))
+    out = [Candidate("shipped", shipped, False, BASELINE_WEIGHTS, unfused_call(shipped)),
+           Candidate("shipped (fused)", shipped, True, BASELINE_WEIGHTS, shipped.fused())]
     for norm, stem in VARIANTS:
         th.manual_seed(seed)
         net = ResNet10(norm=norm, stem=stem).eval().requires_grad_(False)

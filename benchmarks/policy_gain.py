@@ -14,6 +14,7 @@ scripted expert's AMP2 steps from the same start poses (what sets the Human row'
 from __future__ import annotations
 
 import argparse
+import json
 
 import numpy as np
 import torch as th
@@ -21,9 +22,8 @@ import torch as th
 from share_rl.results import merge_results
 from share_rl.harness.configs import get_row
 from share_rl.harness.evaluation import controller_policy, eval_seed
-from share_rl.harness.train import RUN_ROOT, run_dir
+from share_rl.harness.train import RUN_ROOT, run_dir, run_settings
 from share_rl_algos.baselines import baseline_class, env_id, make_env
-from share_rl_algos.vision import load_encoder
 from share_rl_envs.sim.connectors import CONNECTORS
 from share_rl_envs.tasks.oracles import AMPGuide
 
@@ -61,7 +61,7 @@ def measure(row: str, seed: int, profile: str, episodes: int, connector: str = "
     ``twin_key``: zero-shot) and fit its near-slot gain; see the module docstring."""
     cfg = get_row(row)
     folder = run_dir(row, seed, profile, RUN_ROOT)
-    encoder = load_encoder() if cfg.vision else None
+    cfg, encoder = run_settings(cfg, json.loads((folder / "result.json").read_text()))
     model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
     env = make_env(cfg.learner, vision=cfg.vision, connector=connector, training=False, seed=seed, encoder=encoder,
                    image_shifts=cfg.image_shifts)

@@ -10,6 +10,7 @@ interventions, on the first evaluation seed.
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import share_rl_envs  # noqa: F401  (headless GL first)
@@ -20,9 +21,8 @@ from PIL import Image
 from share_rl.results import RESULTS_DIR
 from share_rl.harness.configs import get_row
 from share_rl.harness.evaluation import eval_seed
-from share_rl.harness.train import RUN_ROOT, run_dir
+from share_rl.harness.train import RUN_ROOT, run_dir, run_settings
 from share_rl_algos.baselines import baseline_class, make_env
-from share_rl_algos.vision import load_encoder
 
 
 def rollout_frames(row: str, seed: int, profile: str, size: int, root: Path = RUN_ROOT) -> tuple[list, dict]:
@@ -32,8 +32,10 @@ def rollout_frames(row: str, seed: int, profile: str, size: int, root: Path = RU
         raise FileNotFoundError(f"no trained model for {row} seed {seed} ({folder}); run "
                                 f"`share-rl train {row} --seed {seed} --profile {profile}` first")
     model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
-    env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed,
-                   encoder=load_encoder() if cfg.vision else None, render_mode="rgb_array", render_size=size)
+    result = folder / "result.json"
+    cfg, encoder = run_settings(cfg, json.loads(result.read_text()) if result.is_file() else {})
+    env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
+                   image_shifts=cfg.image_shifts, render_mode="rgb_array", render_size=size)
     obs, _ = env.reset(seed=eval_seed(seed, 0))  # the first evaluation start pose
     frames, done, info = [env.render()], False, {}
     while not done:

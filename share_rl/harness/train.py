@@ -206,9 +206,7 @@ def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT, net: MP
     _check_net(cfg, net, folder)
     record = json.loads((folder / "result.json").read_text())
     if cfg.trains:
-        # the run's own settings: a row's defaults may have changed since it trained (its observation space did not)
-        cfg = dataclasses.replace(cfg, image_shifts=record.get("config", {}).get("image_shifts", 0))
-        encoder = load_encoder() if cfg.vision else None
+        cfg, encoder = run_settings(cfg, record)
         model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
         eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
                             image_shifts=cfg.image_shifts, **net_env_kwargs(net))
@@ -216,6 +214,20 @@ def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT, net: MP
     else:
         record.update({k: v for k, v in evaluate_controller(cfg, seed, prof).items() if k != "wall_time_s"})
     return _write_result(folder, record)
+
+
+#: The encoder weights of runs whose record names none (they predate the field).
+LEGACY_ENCODER = "resnet10_handd.pt"
+
+
+def run_settings(cfg: RowConfig, record: dict) -> tuple[RowConfig, object]:
+    """The row config and frozen encoder a finished run trained with (``record``: its ``result.json``): a row's
+    defaults (image shifts, the shipped encoder) may have changed since, its model's inputs did not."""
+    from share_rl_envs._assets import asset_path
+
+    cfg = dataclasses.replace(cfg, image_shifts=record.get("config", {}).get("image_shifts", 0))
+    encoder = load_encoder(asset_path("weights", record.get("encoder") or LEGACY_ENCODER)) if cfg.vision else None
+    return cfg, encoder
 
 
 def _time_to(history: list[dict], level: float) -> dict:

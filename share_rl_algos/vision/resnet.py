@@ -26,7 +26,7 @@ import torch as th
 from torch import nn
 
 #: Shipped weights (produced by ``python -m share_rl_algos.vision.pretrain``).
-DEFAULT_WEIGHTS = ("weights", "resnet10_handd.pt")
+DEFAULT_WEIGHTS = ("weights", "resnet10_procedural.pt")
 NORMS = ("group", "batch")
 STEMS = ("7x7", "patch4")
 #: What a weights file without ``norm`` / ``stem`` keys holds (everything saved before they existed).

@@ -186,8 +186,16 @@ def legacy_forward(state: dict, images: th.Tensor) -> th.Tensor:
     return x
 
 
-def test_shipped_file_loads_as_group_7x7_with_its_old_forward() -> None:
+def test_the_shipped_encoder_is_the_fast_one() -> None:
     encoder = load_encoder()
+    assert (encoder.norm, encoder.stem_kind) == ("batch", "patch4")
+    assert load_encoder().fused() is not None
+
+
+def test_the_earlier_file_loads_as_group_7x7_with_its_old_forward() -> None:
+    from share_rl_envs._assets import asset_path
+
+    encoder = load_encoder(asset_path("weights", "resnet10_handd.pt"))
     assert (encoder.norm, encoder.stem_kind) == ("group", "7x7")
     images = pixels(2, seed=7)
     with th.no_grad():
@@ -239,7 +247,7 @@ def test_encode_images_runs_the_cached_fused_copy_and_follows_new_weights(tmp_pa
     assert out.dtype == np.float32 and out.shape == (3, 128, 4, 4)
     np.testing.assert_allclose(out, expected, rtol=1e-4, atol=1e-4)
     # weights changed in place (load_state_dict) -> refused and rebuilt
-    other = network("group", "7x7", seed=12)
+    other = network(encoder.norm, encoder.stem_kind, seed=12)
     encoder.load_state_dict(other.state_dict())
     assert inference_encoder(encoder) is not fast
     with th.no_grad():

@@ -53,7 +53,9 @@ def infer(connector: str, root: Path = RUN_ROOT, results_dir: Path = RESULTS_DIR
                            source=f"{DEMOS} SpaceMousePerson demos of {env_id(connector, '6DoF')}, seeds {DEMO_SEED}..")
         result.write(path)
         path.with_suffix(".summary.txt").write_text(result.summary + "\n")
-        result.write(Path(results_dir) / f"mpnet_inference_{connector}.yaml")
+    shipped = Path(results_dir) / f"mpnet_inference_{connector}.yaml"
+    if not shipped.is_file() or shipped.read_text() != path.read_text():
+        shipped.write_text(path.read_text())  # the net the runs trained on, with its comments
     print(f"{connector}: {path.with_suffix('.summary.txt').read_text().strip()}", flush=True)
     return path
 

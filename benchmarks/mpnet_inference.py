@@ -87,7 +87,8 @@ def collect(connectors: list[str], seeds: list[int], profile: str, root: Path) -
                 records.append({
                     "connector": connector, "seed": seed, "net": which, "net_name": shown.name,
                     "net_summary": summary if net is not None else outline(shown),
-                    "net_fingerprint": net_fingerprint(shown), "row": ROW, "profile": profile,
+                    "net_fingerprint": r["net"]["fingerprint"] if net is not None else net_fingerprint(shown),
+                    "row": ROW, "profile": profile,
                     "env_id": r["env_id"], "success_rate": r["success_rate"], "cycle_time_s": r["cycle_time_s"],
                     "full_cycle_time_s": r.get("full_cycle_time_s"), "env_steps_to_95": r.get("steps_to_95"),
                     "env_steps": r["env_steps"], "wall_time_s": r["wall_time_s"], "jobs": r.get("jobs"),
@@ -144,8 +145,8 @@ def main(argv: list[str] | None = None) -> None:
     records = collect(args.connectors, args.seeds, args.profile, args.run_root)
     if not records:
         parser.error(f"no finished runs under {args.run_root}; run without --collect first")
-    stored = merge_results("mpnet_inference", records, lambda r: (r.get("profile"), r.get("connector")) in
-                           {(args.profile, c) for c in args.connectors}, args.results_dir)
+    stored = merge_results("mpnet_inference", records, lambda r: (r.get("profile"), r.get("connector"), r["seed"]) in
+                           {(args.profile, c, s) for c in args.connectors for s in args.seeds}, args.results_dir)
     plot([r for r in stored if r["profile"] == args.profile], args.results_dir / "mpnet_inference.png")
     for r in records:
         print(f"{r['connector']} {r['net']:>12} s{r['seed']}: {100 * r['success_rate']:.0f} %, cycle "

@@ -61,10 +61,10 @@ def measure(row: str, seed: int, profile: str, episodes: int, connector: str = "
     ``twin_key``: zero-shot) and fit its near-slot gain; see the module docstring."""
     cfg = get_row(row)
     folder = run_dir(row, seed, profile, RUN_ROOT)
-    cfg, encoder = run_settings(cfg, json.loads((folder / "result.json").read_text()))
+    cfg, encoder, version = run_settings(cfg, json.loads((folder / "result.json").read_text()))
     model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
     env = make_env(cfg.learner, vision=cfg.vision, connector=connector, training=False, seed=seed, encoder=encoder,
-                   image_shifts=cfg.image_shifts)
+                   image_shifts=cfg.image_shifts, version=version)
     steps, rollouts = [], []
     for k in range(episodes):
         obs, info = env.reset(seed=eval_seed(seed, k))  # the evaluation start poses
@@ -87,7 +87,7 @@ def measure(row: str, seed: int, profile: str, episodes: int, connector: str = "
             continue
         slope, bias = np.polyfit(err, act, 1)
         fits[name] = {"slope": float(slope), "bias": float(bias), "corr": float(np.corrcoef(err, act)[0, 1])}
-    return {"row": row, "seed": seed, "profile": profile, "env_id": env_id(cfg.learner, connector),
+    return {"row": row, "seed": seed, "profile": profile, "env_id": env_id(cfg.learner, connector, version),
             "connector": connector, "episodes": episodes, "near_steps": int(near.sum()),
             "fit": fits, "operator_slope": operator_slopes(env),
             "success_rate": float(np.mean([r["success"] for r in rollouts])), "rollouts": rollouts,

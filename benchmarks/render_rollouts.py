@@ -33,9 +33,9 @@ def rollout_frames(row: str, seed: int, profile: str, size: int, root: Path = RU
                                 f"`share-rl train {row} --seed {seed} --profile {profile}` first")
     model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
     result = folder / "result.json"
-    cfg, encoder = run_settings(cfg, json.loads(result.read_text()) if result.is_file() else {})
+    cfg, encoder, version = run_settings(cfg, json.loads(result.read_text()) if result.is_file() else {})
     env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
-                   image_shifts=cfg.image_shifts, render_mode="rgb_array", render_size=size)
+                   image_shifts=cfg.image_shifts, version=version, render_mode="rgb_array", render_size=size)
     obs, _ = env.reset(seed=eval_seed(seed, 0))  # the first evaluation start pose
     frames, done, info = [env.render()], False, {}
     while not done:

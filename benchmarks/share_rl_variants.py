@@ -44,7 +44,8 @@ def record(result: dict) -> dict:
     cfg = get_row(result["row"])
     algo = settings(cfg)
     return {"variant": result["row"], "preset": algo.get("preset", DEFAULT_PRESET),
-            "image_shifts": cfg.image_shifts, "bc_q_filter": bool(algo.get("bc_q_filter", False)),
+            "image_shifts": result.get("config", {}).get("image_shifts", 0), "encoder": result.get("encoder"),
+            "bc_q_filter": bool(algo.get("bc_q_filter", False)),
             **{k: result.get(k) for k in FIELDS}}
 
 

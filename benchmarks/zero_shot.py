@@ -66,7 +66,8 @@ def main(argv: list[str] | None = None) -> None:
     records = [{**g, "meets_target": g["success_rate"] >= TARGETS[g["connector"]]}
                for r in results for g in generalization_records(r, source="zero_shot")]
     merge_results("generalization", records,
-                  lambda r: r.get("source") == "zero_shot" and r.get("profile") == args.profile, args.results_dir)
+                  lambda r: r.get("source") == "zero_shot" and r.get("profile") == args.profile and r["seed"] in args.seeds,
+                  args.results_dir)
     plot(records, args.results_dir / "zero_shot.png")
     for g in records:
         print(f"s{g['seed']} {g['connector']:>8}: {100 * g['success_rate']:.0f} % (target "

@@ -41,20 +41,23 @@ BASELINES = {
 
 
 def make_env(name: str, vision: bool = True, connector: str = "handd", training: bool = True, seed: int = 0,
-             encoder=None, interventions: bool | None = None, image_shifts: int = 0, **env_kwargs: Any) -> gym.Env:
+             encoder=None, interventions: bool | None = None, image_shifts: int = 0, version: int | None = None,
+             **env_kwargs: Any) -> gym.Env:
     """The env a baseline trains on (interventions only while training).
 
     :param interventions: override the baseline's default (ablations such as SHaRe-RL without
         interventions); never applied when ``training`` is false.
     :param image_shifts: shifted copies of each frame encoded for random-shift augmentation
         (:class:`~share_rl_algos.vision.EncodedImageWrapper`; the eval env needs the same value).
+    :param version: the env version (``None`` = the newest; a finished run's own, to evaluate it again).
     """
     from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
 
     spec = _spec(name)
     if interventions is None:
         interventions = spec["interventions"]
-    env = gym.make(f"share_rl_envs:{env_id(name, connector)}", vision=vision, reward=spec["reward"], **env_kwargs)
+    env = gym.make(f"share_rl_envs:{env_id(name, connector, version)}", vision=vision, reward=spec["reward"],
+                   **env_kwargs)
     if training and interventions:
         env = InterventionWrapper(env, ScriptedOperator("corrective", seed=seed))
     if vision:
@@ -62,11 +65,11 @@ def make_env(name: str, vision: bool = True, connector: str = "handd", training:
     return Monitor(env)
 
 
-def env_id(name: str, connector: str = "handd") -> str:
+def env_id(name: str, connector: str = "handd", version: int | None = None) -> str:
     """The registered id of baseline ``name``'s env (the newest version, e.g. ``ShareRL/HanDD-AMP-v3``)."""
     from share_rl_envs.registration import env_id as task_env_id
 
-    return task_env_id(connector, _spec(name)["env"])
+    return task_env_id(connector, _spec(name)["env"], version=version)
 
 
 def make_baseline(name: str, env: gym.Env, seed: int = 0, buffer_size: int = 20_000, **kwargs: Any):

@@ -126,7 +126,10 @@ _ROWS = (
     RowConfig("SHaRe-BC", "SHaRe-BC", description="interactive BC (HG-DAgger style) on the MP-Net"),
     RowConfig("SHaRe-RL", "SHaRe-RL",
               description="RLPD + Q-filtered BC on the MP-Net, demos + interventions, vision"),
-    RowConfig("SHaRe-RL_PPO", "PPO", demos=0, interventions=False, description="SB3 PPO on the MP-Net"),
+    # PPO's importance ratio compares the acting policy (unshifted map) with the updated one on a randomly
+    # shifted map: a ratio != 1 before any update, which clipping then acts on (DrAC, Raileanu et al. 2021).
+    RowConfig("SHaRe-RL_PPO", "PPO", demos=0, interventions=False, image_shifts=0,
+              description="SB3 PPO on the MP-Net (no random shifts: on-policy)"),
     # The paper's no-demos row has neither demos nor interventions (Table 1, "Demos"/"Interventions" columns).
     RowConfig("SHaRe-RL_no-demos", "SHaRe-RL", demos=0, interventions=False,
               description="SHaRe-RL without demos and interventions"),

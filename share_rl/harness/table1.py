@@ -26,13 +26,13 @@ from pathlib import Path
 import numpy as np
 
 from share_rl.harness.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, get_row
-from share_rl.harness.train import RUN_ROOT, run_dir
+from share_rl.harness.train import LEGACY_ENCODER, RUN_ROOT, run_dir
 from share_rl.results import RESULTS_DIR, merge_results
 from share_rl_envs.primitives import MPNet
 
 DEFAULT_SEEDS = (0, 1)
 #: Fields of a run's result.json that go into table1.json (the bulky occupancy and trace stay in runs/).
-RECORD_FIELDS = ("row", "seed", "profile", "env_id", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
+RECORD_FIELDS = ("row", "seed", "profile", "env_id", "encoder", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
                  "wall_time_s", "final_intervention_rate", "steps_to_95", "wall_time_to_95_s", "peak_rss_mb",
                  "episodes", "threads", "jobs", "train_git_revs", "curve")
 
@@ -246,7 +246,8 @@ def generalization_records(result: dict, source: str = "table1") -> list[dict]:
     return [{"env_id": env_id(g["connector"], "AMP", version=version),
              **{k: g.get(k) for k in ("connector", "success_rate", "cycle_time_s", "episodes")},
              "seed": result["seed"], "profile": result["profile"], "row": result["row"], "trained_on": "handd",
-             "encoder": result.get("encoder"), "train_git_revs": result.get("train_git_revs"), "source": source}
+             "encoder": result.get("encoder") or (LEGACY_ENCODER if result.get("config", {}).get("vision", True) else None),
+             "train_git_revs": result.get("train_git_revs"), "source": source}
             for g in [trained, *result.get("generalization", [])]]
 
 

@@ -28,6 +28,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import re
 import sys
 import time
 from dataclasses import asdict
@@ -74,13 +75,23 @@ def net_env_kwargs(net: MPNet | None) -> dict:
     return {} if net is None else {"net": net.to_dict()}
 
 
-def _check_net(cfg: RowConfig, net: MPNet | None, folder: Path) -> None:
-    """A net is for the AMP rows; a folder trained on one net is not resumed on another."""
+def _check_net_row(cfg: RowConfig, net: MPNet | None) -> None:
+    """A net is for the AMP rows, and its name becomes a folder name."""
     if net is None:
         return
     if not cfg.trains or not cfg.structured:
         raise ValueError(f"row {cfg.row} does not run the MP-Net (it is {'evaluated, not trained' if not cfg.trains else '6-DoF'}); "
                          "--net is for the AMP rows (e.g. SHaRe-RL, SHaRe-BC, SHaRe-RL_PPO)")
+    if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]*", net.name):
+        raise ValueError(f"net name {net.name!r} names the run folder (<row>@<name>): use letters, digits, '_', '-' "
+                         "and '.' (edit the net's `name`)")
+
+
+def _check_net(cfg: RowConfig, net: MPNet | None, folder: Path) -> None:
+    """A folder trained on one net is not resumed on another (its copy, ``net.json``, is written on the first run)."""
+    _check_net_row(cfg, net)
+    if net is None:
+        return
     stored = folder / "net.json"
     if stored.is_file():
         if MPNet.from_json(stored).to_dict() != net.to_dict():
@@ -99,9 +110,10 @@ def algo_kwargs(cfg: RowConfig, profile: Profile) -> dict:
 
 
 def clear_run(folder: Path) -> None:
-    """``--restart``: delete a run's checkpoint, logs and result (other files, e.g. ``train.log``, stay)."""
+    """``--restart``: delete a run's checkpoint, logs, result and net copy (other files, e.g. ``train.log``, stay)."""
     remove_checkpoint(folder)
-    for path in [folder / "progress.csv", folder / "result.json", *folder.glob("events.out.tfevents.*")]:
+    for path in [folder / "progress.csv", folder / "result.json", folder / "net.json",
+                 *folder.glob("events.out.tfevents.*")]:
         path.unlink(missing_ok=True)
 
 
@@ -112,11 +124,42 @@ def _flush_log(model: BaseAlgorithm) -> None:
         model.logger.dump(model.num_timesteps)
 
 
+def run_inputs(cfg: RowConfig) -> dict:
+    """What a row's model sees that its defaults could change under a run: the env id, and with vision the
+    frozen encoder's weights and the image shifts (kept in the checkpoint, checked on ``--resume``)."""
+    inputs = {"env_id": env_id(cfg.learner, "handd")}
+    if cfg.vision:
+        inputs.update(encoder=DEFAULT_WEIGHTS[-1], image_shifts=cfg.image_shifts)
+    return inputs
+
+
+def _check_resumable(cfg: RowConfig, folder: Path, inputs: dict, restart_hint: str) -> None:
+    """Refuse to resume a checkpoint whose model was trained on other inputs (a row default changed since)."""
+    try:
+        stored = json.loads((folder / "state.json").read_text()).get("inputs")
+    except (OSError, ValueError):
+        return  # resume() names what is wrong with the checkpoint
+    if stored is None:  # saved before inputs were recorded: the encoder and image shifts of that time
+        stored = {"encoder": LEGACY_ENCODER, "image_shifts": 0} if cfg.vision else {}
+        inputs = {k: v for k, v in inputs.items() if k in stored}
+    changed = {k: (stored.get(k), v) for k, v in inputs.items() if stored.get(k) != v}
+    if changed:
+        what = "; ".join(f"{k}: trained with {a!r}, now {b!r}" for k, (a, b) in changed.items())
+        raise ValueError(f"{folder} cannot be resumed: its model was trained on other inputs than row {cfg.row} "
+                         f"gives now ({what}). Finish it from the commit it started at (its state.json git_revs), "
+                         f"or {restart_hint}")
+
+
 def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: bool, progress_bar: bool,
           net: MPNet | None = None) -> dict:
     if not resume and has_checkpoint(folder):
         raise FileExistsError(f"{folder} already holds a run; pass --resume to continue it, or --restart to "
                               "start it over")
+    inputs = run_inputs(cfg)
+    restart_hint = (f"pass --restart to start the run over (share-rl train {cfg.row} --seed {seed} --profile "
+                    f"{profile.name} --restart)")
+    if resume and has_checkpoint(folder):
+        _check_resumable(cfg, folder, inputs, restart_hint)
     encoder = load_encoder() if cfg.vision else None
     env = make_env(cfg.learner, vision=cfg.vision, training=True, seed=seed, encoder=encoder,
                    interventions=cfg.interventions, image_shifts=cfg.image_shifts, **net_env_kwargs(net))
@@ -124,8 +167,7 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
                         image_shifts=cfg.image_shifts, **net_env_kwargs(net))
     state: dict = {}
     if resume and has_checkpoint(folder):
-        way_out = (f"pass --restart to start the run over (share-rl train {cfg.row} --seed {seed} --profile "
-                   f"{profile.name} --restart), or delete {folder}")
+        way_out = f"{restart_hint}, or delete {folder}"
         model, state = resume_checkpoint(baseline_class(cfg.learner), folder, env, way_out=way_out)
         print(f"[{cfg.row} s{seed}] resumed at {model.num_timesteps} env steps", flush=True)
     else:
@@ -155,7 +197,7 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
 
     def extra_state() -> dict:
         return {"history": history, "occupancy": occupancy, "wall_time_s": evaluator.wall_time(),
-                "demo_transitions": state.get("demo_transitions", 0), "git_revs": git_revs}
+                "demo_transitions": state.get("demo_transitions", 0), "git_revs": git_revs, "inputs": inputs}
 
     checkpointer = CheckpointCallback(profile.checkpoint_every, folder, extra_state=extra_state, handle_signals=True)
     callbacks = [metrics, evaluator, OccupancyCallback(occupancy), checkpointer]
@@ -177,6 +219,7 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     save_checkpoint(model, folder, {**extra_state(), "wall_time_s": wall})
 
     return {"env_steps": int(model.num_timesteps), "wall_time_s": wall, "curve": history, "train_git_revs": git_revs,
+            "inputs": inputs,
             "gradient_steps": int(getattr(model, "_n_updates", 0)),
             "occupancy": occupancy, "peak_rss_mb": peak_rss_mb(),
             "final_intervention_rate": history[-1]["intervention_rate"] if history else None,
@@ -184,14 +227,15 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
 
 
 def final_evaluation(cfg: RowConfig, model: BaseAlgorithm, seed: int, profile: Profile, encoder,
-                     eval_env: gym.Env, net: MPNet | None = None) -> dict:
+                     eval_env: gym.Env, net: MPNet | None = None, version: int | None = None) -> dict:
     """The table's numbers: ``final_eval_episodes`` rollouts; for SHaRe-RL also the unseen connectors."""
     result = evaluate(model_policy(model), eval_env, profile.final_eval_episodes, seed, record_trace=True)
-    if cfg.row == "SHaRe-RL" and profile.generalization_episodes:
+    # a given net is fitted to HanDD (its stop heights are HanDD's depth), the hand-written one adapts per connector
+    if cfg.row == "SHaRe-RL" and profile.generalization_episodes and net is None:
         result["generalization"] = []
         for connector in GENERALIZATION_CONNECTORS:
             other = make_env(cfg.learner, vision=cfg.vision, connector=connector, training=False, seed=seed,
-                             encoder=encoder, image_shifts=cfg.image_shifts, **net_env_kwargs(net))
+                             encoder=encoder, image_shifts=cfg.image_shifts, version=version)
             g = evaluate(model_policy(model), other, profile.generalization_episodes, seed)
             result["generalization"].append({"connector": connector, **g})
     return result
@@ -206,11 +250,12 @@ def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT, net: MP
     _check_net(cfg, net, folder)
     record = json.loads((folder / "result.json").read_text())
     if cfg.trains:
-        cfg, encoder = run_settings(cfg, record)
+        cfg, encoder, version = run_settings(cfg, record)
         model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
         eval_env = make_env(cfg.learner, vision=cfg.vision, training=False, seed=seed, encoder=encoder,
-                            image_shifts=cfg.image_shifts, **net_env_kwargs(net))
-        record.update(final_evaluation(cfg, model, seed, prof, encoder, eval_env, net), reevaluated_git_rev=git_rev())
+                            image_shifts=cfg.image_shifts, version=version, **net_env_kwargs(net))
+        record.update(final_evaluation(cfg, model, seed, prof, encoder, eval_env, net, version),
+                      reevaluated_git_rev=git_rev())
     else:
         record.update({k: v for k, v in evaluate_controller(cfg, seed, prof).items() if k != "wall_time_s"})
     return _write_result(folder, record)
@@ -220,14 +265,17 @@ def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT, net: MP
 LEGACY_ENCODER = "resnet10_handd.pt"
 
 
-def run_settings(cfg: RowConfig, record: dict) -> tuple[RowConfig, object]:
-    """The row config and frozen encoder a finished run trained with (``record``: its ``result.json``): a row's
-    defaults (image shifts, the shipped encoder) may have changed since, its model's inputs did not."""
+def run_settings(cfg: RowConfig, record: dict) -> tuple[RowConfig, object, int | None]:
+    """The row config, frozen encoder and env version a finished run trained with (``record``: its
+    ``result.json``): a row's defaults (image shifts, the shipped encoder, the newest env) may have changed
+    since, its model's inputs did not."""
     from share_rl_envs._assets import asset_path
 
     cfg = dataclasses.replace(cfg, image_shifts=record.get("config", {}).get("image_shifts", 0))
     encoder = load_encoder(asset_path("weights", record.get("encoder") or LEGACY_ENCODER)) if cfg.vision else None
-    return cfg, encoder
+    trained_on = record.get("env_id")
+    version = int(trained_on.rsplit("-v", 1)[-1]) if trained_on else 0  # records without env_id predate v1
+    return cfg, encoder, version
 
 
 def _time_to(history: list[dict], level: float) -> dict:
@@ -260,6 +308,7 @@ def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, r
         raise ValueError("--resume and --restart exclude each other: continue the run, or start it over")
     cfg, prof = get_row(row), get_profile(profile)
     net = None if net is None else MPNet.load(net)
+    _check_net_row(cfg, net)
     th.set_num_threads(threads)
     folder = run_dir(row, seed, profile, root, net)
     folder.mkdir(parents=True, exist_ok=True)
@@ -276,7 +325,7 @@ def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, r
               "threads": threads, "jobs": jobs, "config": asdict(cfg),
               "profile_config": asdict(prof), **result}
     if cfg.trains and cfg.vision:
-        record["encoder"] = DEFAULT_WEIGHTS[-1]  # the frozen encoder's weights file (load_encoder's default)
+        record["encoder"] = result.get("inputs", {}).get("encoder", DEFAULT_WEIGHTS[-1])  # the frozen encoder's file
     if net is not None:
         record["net"] = {"name": net.name, "fingerprint": net_fingerprint(net), "net": net.to_dict()}
     return _write_result(folder, record)

@@ -65,7 +65,7 @@ def load_demonstrations(model, dataset_id: str, root: str | Path, env=None) -> i
 
 def demo_root_for(env_id: str, runs: str | Path = "runs", variant: str | None = None) -> Path:
     """Where :func:`load_scripted_demos` keeps an env's generated demos (one folder per env id, and per
-    ``variant`` of its arguments, e.g. another MP-Net: ``demos_HanDD-AMP-v2_<variant>``)."""
+    ``variant`` of its arguments, e.g. another MP-Net: ``demos_<env name>_<variant>``)."""
     return Path(runs) / (f"demos_{env_id.split('/')[-1]}" + ("" if variant is None else f"_{variant}"))
 
 

@@ -320,7 +320,7 @@ def weights_payload(encoder: ResNet10, record: dict | None = None) -> dict:
 def load_encoder(path: str | Path | None = None, frozen: bool = True) -> ResNet10:
     """The shipped pretrained encoder (or weights from a local ``path``), in eval mode, frozen.
 
-    A file without ``norm`` / ``stem`` keys (saved before they existed, like the shipped one) is
+    A file without ``norm`` / ``stem`` keys (saved before they existed, like ``resnet10_handd.pt``) is
     GroupNorm with the 7 x 7 stem (:data:`LEGACY_ARCH`).
 
     :raises FileNotFoundError: no weights at ``path`` (or the shipped file is missing).

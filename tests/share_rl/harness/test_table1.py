@@ -98,7 +98,10 @@ def test_a_wall_budget_stops_training_and_a_spent_budget_stays_spent(tmp_path):
 
 
 def test_every_row_shifts_its_images_and_the_demos_carry_shifted_features(tmp_path):
-    assert {cfg.image_shifts for cfg in ROWS.values()} == {DEFAULT_IMAGE_SHIFTS} and DEFAULT_IMAGE_SHIFTS > 0
+    on_policy = {"SHaRe-RL_PPO"}  # see configs.py: the shifts would bias PPO's importance ratio
+    assert {cfg.image_shifts for name, cfg in ROWS.items() if name not in on_policy} == {DEFAULT_IMAGE_SHIFTS}
+    assert DEFAULT_IMAGE_SHIFTS > 0
+    assert all(ROWS[name].image_shifts == 0 for name in on_policy)
     result = train.run("SHaRe-RL", seed=0, profile="tiny", root=tmp_path, threads=1)
     assert result["env_steps"] == PROFILES["tiny"].total_steps and result["config"]["image_shifts"] == DEFAULT_IMAGE_SHIFTS
 
@@ -183,3 +186,19 @@ def test_a_profile_with_a_success_target_stops_at_the_first_evaluation_that_reac
     assert result["steps_to_95"] == 60
     with pytest.raises(ValueError, match="stop_at_success"):
         Profile("bad", total_steps=10, eval_every=5, stop_at_success=1.5)
+
+
+def test_a_run_is_not_resumed_on_other_inputs_and_is_reevaluated_on_its_own(tmp_path):
+    first = train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1)
+    folder = train.run_dir("SHaRe-RL_no-vision", 0, "tiny", tmp_path)
+    state = json.loads((folder / "state.json").read_text())
+    assert state["inputs"] == {"env_id": first["env_id"]}  # no vision: no encoder, no shifts
+    (folder / "state.json").write_text(json.dumps({**state, "inputs": {"env_id": "ShareRL/HanDD-AMP-NoVision-v1"}}))
+    with pytest.raises(ValueError, match=r"cannot be resumed.*env_id: trained with 'ShareRL/HanDD-AMP-NoVision-v1'.*--restart"):
+        train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1, resume=True)
+    # a finished run of an older env version is evaluated on that version
+    record = json.loads((folder / "result.json").read_text())
+    old = {**record, "env_id": "ShareRL/HanDD-AMP-v2", "config": {**record["config"], "image_shifts": 0}}
+    cfg, encoder, version = train.run_settings(get_row("SHaRe-RL"), old)
+    assert version == 2 and cfg.image_shifts == 0 and (encoder.norm, encoder.stem_kind) == ("group", "7x7")
+    assert train.run_settings(get_row("SHaRe-RL"), {})[2] == 0  # records without env_id predate v1

@@ -71,3 +71,18 @@ def test_net_is_for_the_amp_rows_and_a_bad_file_is_named(tmp_path):
     broken.write_text("{not json")
     with pytest.raises(SystemExit):
         train.main(["SHaRe-RL", "--profile", "tiny", "--net", str(broken)])
+
+
+def test_restart_on_an_edited_net_starts_over_and_bad_names_are_refused(tmp_path, monkeypatch):
+    monkeypatch.setattr(train, "DEMO_ROOT", tmp_path / "demos")
+    train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1, net=_edited_net(6.0))
+    again = train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1, restart=True,
+                      net=_edited_net(7.0))
+    folder = tmp_path / "tiny" / "SHaRe-RL_no-vision@handd_edited" / "s0"
+    assert MPNet.from_json(folder / "net.json").to_dict() == _edited_net(7.0).to_dict()
+    assert again["net"]["fingerprint"] == train.net_fingerprint(_edited_net(7.0))
+    with pytest.raises(ValueError, match="names the run folder"):
+        train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, net=_edited_net(name="../escape"))
+    with pytest.raises(ValueError, match="--net is for the AMP rows"):
+        train.run("Human", seed=0, profile="tiny", root=tmp_path, net=_edited_net())
+    assert not (tmp_path / "tiny" / "Human@handd_edited").exists()  # refused before any folder is made

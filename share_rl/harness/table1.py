@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from share_rl.harness.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, get_row
-from share_rl.harness.train import LEGACY_ENCODER, RUN_ROOT, run_dir
+from share_rl.harness.train import LEGACY_ENCODER, RUN_ROOT, record_env_version, run_dir
 from share_rl.results import RESULTS_DIR, merge_results
 from share_rl_envs.primitives import MPNet
 
@@ -156,7 +156,7 @@ def summarize(results: list[dict]) -> dict[str, dict]:
 
 def env_version(record: dict) -> str:
     """``v1`` for a record of ``ShareRL/...-v1``; records without ``env_id`` predate it and are all v0."""
-    return str(record.get("env_id") or "-v0").rsplit("-", 1)[-1]
+    return f"v{record_env_version(record)}"
 
 
 #: What a reader must know about an env version's results.
@@ -241,7 +241,7 @@ def generalization_records(result: dict, source: str = "table1") -> list[dict]:
     """
     from share_rl_envs.registration import env_id
 
-    version = int(env_version(result).lstrip("v"))
+    version = record_env_version(result)
     trained = {"connector": "handd", **{k: result[k] for k in ("success_rate", "cycle_time_s", "episodes")}}
     return [{"env_id": env_id(g["connector"], "AMP", version=version),
              **{k: g.get(k) for k in ("connector", "success_rate", "cycle_time_s", "episodes")},

@@ -265,7 +265,12 @@ def reevaluate(row: str, seed: int, profile: str, root: Path = RUN_ROOT, net: MP
 LEGACY_ENCODER = "resnet10_handd.pt"
 
 
-def run_settings(cfg: RowConfig, record: dict) -> tuple[RowConfig, object, int | None]:
+def record_env_version(record: dict) -> int:
+    """The env version a run record's ``env_id`` names (``ShareRL/...-v2`` -> 2); records without one predate v1."""
+    return int(str(record.get("env_id") or "-v0").rsplit("-v", 1)[-1])
+
+
+def run_settings(cfg: RowConfig, record: dict) -> tuple[RowConfig, object, int]:
     """The row config, frozen encoder and env version a finished run trained with (``record``: its
     ``result.json``): a row's defaults (image shifts, the shipped encoder, the newest env) may have changed
     since, its model's inputs did not."""
@@ -273,9 +278,7 @@ def run_settings(cfg: RowConfig, record: dict) -> tuple[RowConfig, object, int |
 
     cfg = dataclasses.replace(cfg, image_shifts=record.get("config", {}).get("image_shifts", 0))
     encoder = load_encoder(asset_path("weights", record.get("encoder") or LEGACY_ENCODER)) if cfg.vision else None
-    trained_on = record.get("env_id")
-    version = int(trained_on.rsplit("-v", 1)[-1]) if trained_on else 0  # records without env_id predate v1
-    return cfg, encoder, version
+    return cfg, encoder, record_env_version(record)
 
 
 def _time_to(history: list[dict], level: float) -> dict:

@@ -4,6 +4,8 @@
 cost of the physics (50 ``mj_step`` per control step) + one 128 x 128 render per
 RL step with vision, for the control steps the env actually simulated (the AMP env
 also runs its scripted primitives inside reset/step). Random actions, resets included.
+``reset_ms``: the median wall time of a reset on its own (the AMP env's MP6 retract + MP1 approach,
+``reset_control_steps`` control steps of them), timed over ``RESETS`` seeded resets.
 
     python benchmarks/env_throughput.py          # writes results/env_throughput.json
 """
@@ -22,6 +24,7 @@ from share_rl.results import write_results
 from share_rl_envs.registration import env_id as registered_id
 
 ENV_IDS = (registered_id("handd", "AMP"), registered_id("handd", "6DoF"))
+RESETS = 7
 
 
 def single_process(env_id: str, vision: bool, steps: int, seed: int = 0) -> dict:
@@ -55,9 +58,16 @@ def single_process(env_id: str, vision: bool, steps: int, seed: int = 0) -> dict
             sim.render("wrist_cam", 128, 128)
         render = (time.perf_counter() - t0) / 50
     bare = float(np.mean(bare_physics)) * control_steps / steps + render
+    reset_s, reset_steps = [], []
+    for k in range(RESETS):
+        t0 = time.perf_counter()
+        env.reset(seed=seed + 1 + k)
+        reset_s.append(time.perf_counter() - t0)
+        reset_steps.append(sim.time_steps)
     env.close()
     return {"env_id": env_id, "vision": vision, "n_envs": 1, "steps_per_s": 1.0 / wall, "ratio_vs_bare": wall / bare,
-            "control_steps_per_rl_step": control_steps / steps, "bare_ms_per_rl_step": bare * 1e3}
+            "control_steps_per_rl_step": control_steps / steps, "bare_ms_per_rl_step": bare * 1e3,
+            "reset_ms": 1e3 * float(np.median(reset_s)), "reset_control_steps": float(np.median(reset_steps))}
 
 
 def vectorized(env_id: str, vision: bool, steps: int, n_envs: int) -> dict:
@@ -88,8 +98,9 @@ def main() -> None:
                 r = single_process(env_id, vision, args.steps) if n_envs == 1 else vectorized(env_id, vision, args.steps, n_envs)
                 records.append(r)
                 ratio = f"{r['ratio_vs_bare']:.2f}" if r["ratio_vs_bare"] else "-"
-                print(f"{env_id:24s} vision={vision!s:5s} n_envs={n_envs} {r['steps_per_s']:7.1f} steps/s ratio {ratio}",
-                      flush=True)
+                reset = f", reset {r['reset_ms']:.0f} ms" if "reset_ms" in r else ""
+                print(f"{env_id:24s} vision={vision!s:5s} n_envs={n_envs} {r['steps_per_s']:7.1f} steps/s ratio {ratio}"
+                      f"{reset}", flush=True)
     path = write_results("env_throughput", records)
     print(f"wrote {path}")
 

@@ -1,12 +1,13 @@
 """Learner cost: seconds per gradient step of RLPD (10 and 2 critics) against SB3's SAC, side by side.
 
 Each learner sees the observation space of the env SHaRe-RL trains on (``make_env("SHaRe-RL")``:
-the frozen encoder's image feature map + state + wrench, Dict) through the same
+the frozen encoder's image feature map, its randomly shifted copies, state + wrench, Dict) through the same
 :class:`~share_rl_algos.vision.SpatialEmbeddingExtractor`, with 3-D actions, batch 256 and
 2 x 256 SiLU networks, on one torch thread by default (``--threads``):
 
-- ``SAC (SB3)``: stock SB3 SAC (2 critics, its default optimizer), one gradient step per ``train``
-  call as ``learn`` runs it (``gradient_steps=1``), actor updated every step.
+- ``SAC (SB3)``: stock SB3 SAC (2 critics, its default optimizer and replay buffer, which hands every
+  step all K + 1 maps for the extractor to draw from), one gradient step per ``train`` call as
+  ``learn`` runs it (``gradient_steps=1``), actor updated every step.
 - ``RLPD`` E=10: the SHaRe-RL learner (``make_baseline("SHaRe-RL")``: Q-filtered BC, demo/online
   buffer) with the RLPD paper's preset (10 critics, subset 2, UTD 20).
 - ``RLPD`` E=2: the SHaRe-RL learner as it trains (its default ``share-rl`` preset, UTD 3).
@@ -37,6 +38,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.logger import configure
 from torch import nn
 
+from share_rl.harness.configs import DEFAULT_IMAGE_SHIFTS
 from share_rl.results import write_results
 from share_rl_algos.baselines import make_baseline, make_env
 from share_rl_algos.common.buffers import DemoOnlineReplayBuffer
@@ -63,8 +65,8 @@ class StaticEnv(gym.Env):
 
 
 def training_spaces() -> tuple[spaces.Space, spaces.Box]:
-    """The observation and action spaces of the env SHaRe-RL trains on (vision on)."""
-    env = make_env("SHaRe-RL", vision=True, training=False)
+    """The observation and action spaces of the env SHaRe-RL trains on (vision on, the row's random shifts)."""
+    env = make_env("SHaRe-RL", vision=True, training=True, interventions=False, image_shifts=DEFAULT_IMAGE_SHIFTS)
     try:
         return env.observation_space, env.action_space
     finally:

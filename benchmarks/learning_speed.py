@@ -7,9 +7,12 @@ other so that each has every core (``--threads``, default: all). Records per see
 and evaluations, from the first env step; building the envs, loading the encoder and the demos come
 before it and are in ``process_wall_s``, with the final evaluation), ``wall_s_per_1000_steps``, the curve and the commits it trained from. The figure
 puts the success curves next to the committed Table-1 SHaRe-RL runs (``table1.json``, paper
-profile) of the same seeds: success per env step before and now. Target: ``wall_s_to_95`` <= 600 s.
+profile) of the same seeds: success per env step before and now; ``--before-run-root`` adds the
+finished paper-profile runs of the row under another run root (each record keeps that curve in
+``before``, with its env id and commits, so the figure is redrawn from the JSON alone). Target:
+``wall_s_to_95`` <= 600 s. The file is written after each seed.
 
-    python -m benchmarks.learning_speed [--seeds 0 1]   # writes results/learning_speed.{json,png}
+    python -m benchmarks.learning_speed [--seeds 0 1] [--before-run-root runs/zero_shot]
 """
 
 from __future__ import annotations
@@ -57,6 +60,18 @@ def before_curves(seeds: list[int]) -> dict[int, list[dict]]:
             if r.get("row") == ROW and r.get("profile") == "paper" and r["seed"] in seeds and r.get("curve")}
 
 
+def earlier_run(seed: int, root: Path) -> dict | None:
+    """The finished paper-profile run of the row and ``seed`` under ``root`` (its env id, commits and
+    success curve), or None when there is none."""
+    path = run_dir(ROW, seed, "paper", root) / "result.json"
+    if not path.is_file():
+        return None
+    result = json.loads(path.read_text())
+    return {"source": str(path), "env_id": result.get("env_id"), "train_git_revs": result.get("train_git_revs"),
+            "steps_to_95": result.get("steps_to_95"),
+            "curve": [{k: h[k] for k in ("env_steps", "success_rate")} for h in result.get("curve", [])]}
+
+
 def plot(records: list[dict], before: dict, path: Path) -> Path:
     from share_rl.harness.figures import save_figure  # first: it selects the Agg backend
 
@@ -70,6 +85,10 @@ def plot(records: list[dict], before: dict, path: Path) -> Path:
         if old:
             ax.plot([h["env_steps"] for h in old], [h["success_rate"] for h in old], "--", color=line.get_color(),
                     label=f"table1.json paper profile, s{r['seed']}")
+        if r.get("before"):
+            curve = r["before"]["curve"]
+            ax.plot([h["env_steps"] for h in curve], [h["success_rate"] for h in curve], ":", color=line.get_color(),
+                    label=f"earlier paper-profile run ({r['before']['env_id']}), s{r['seed']}")
     ax.axhline(0.95, color="k", lw=0.6, ls=":")
     ax.set_xlabel("env steps")
     ax.set_ylabel("eval success rate")
@@ -84,16 +103,23 @@ def main() -> None:
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
     parser.add_argument("--threads", type=int, default=os.cpu_count() or 2)
     parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
+    parser.add_argument("--before-run-root", type=Path, default=None,
+                        help="a run root holding finished paper-profile runs of the row (e.g. runs/zero_shot) to "
+                             "compare success per env step with")
+    parser.add_argument("--results-dir", type=Path, default=None, help="where to write (default: benchmarks/results)")
     args = parser.parse_args()
     records = []
     for seed in args.seeds:
         r = measure(seed, args.threads, args.run_root)
+        if args.before_run_root is not None:
+            r["before"] = earlier_run(seed, args.before_run_root)
         records.append(r)
         print(f"s{seed}: 95 % at {r['env_steps_to_95']} env steps, {r['wall_s_to_95']} s "
               f"({r['wall_s_per_1000_steps']:.0f} s per 1000 steps)", flush=True)
-    path = write_results("learning_speed", records, target_wall_s_to_95=TARGET_S)
-    plot(records, before_curves(args.seeds), path.with_suffix(".png"))
-    print("wrote", path, "and", path.with_suffix(".png"))
+        # after each seed: a session that ends mid-way keeps the seeds it finished
+        path = write_results("learning_speed", records, args.results_dir, target_wall_s_to_95=TARGET_S)
+        plot(records, before_curves(args.seeds), path.with_suffix(".png"))
+        print("wrote", path, "and", path.with_suffix(".png"), flush=True)
 
 
 if __name__ == "__main__":

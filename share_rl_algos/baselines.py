@@ -21,7 +21,7 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.monitor import Monitor
 
 from share_rl_algos.bc.share_bc import ShareBC
-from share_rl_algos.common.buffers import DemoOnlineReplayBuffer
+from share_rl_algos.common.buffers import DemoOnlineReplayBuffer, inner_buffer_class
 from share_rl_algos.rlpd.rlpd import RLPD
 from share_rl_algos.vision.features import EncodedImageWrapper, SpatialEmbeddingExtractor
 
@@ -48,7 +48,10 @@ def make_env(name: str, vision: bool = True, connector: str = "handd", training:
     :param interventions: override the baseline's default (ablations such as SHaRe-RL without
         interventions); never applied when ``training`` is false.
     :param image_shifts: shifted copies of each frame encoded for random-shift augmentation
-        (:class:`~share_rl_algos.vision.EncodedImageWrapper`; the eval env needs the same value).
+        (:class:`~share_rl_algos.vision.EncodedImageWrapper`), in a training env only: outside gradient
+        steps the policy reads the unshifted map, and SB3's ``predict`` takes the keys an observation has,
+        so an evaluation env (``training=False``) encodes the frame alone (a third of the encoder's cost
+        at ``image_shifts=2``).
     :param version: the env version (``None`` = the newest; a finished run's own, to evaluate it again).
     """
     from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
@@ -61,7 +64,7 @@ def make_env(name: str, vision: bool = True, connector: str = "handd", training:
     if training and interventions:
         env = InterventionWrapper(env, ScriptedOperator("corrective", seed=seed))
     if vision:
-        env = EncodedImageWrapper(env, encoder, image_shifts=image_shifts, seed=seed)
+        env = EncodedImageWrapper(env, encoder, image_shifts=image_shifts if training else 0, seed=seed)
     return Monitor(env)
 
 
@@ -80,6 +83,8 @@ def make_baseline(name: str, env: gym.Env, seed: int = 0, buffer_size: int = 20_
     demo_buffer = dict(replay_buffer_class=DemoOnlineReplayBuffer,
                        replay_buffer_kwargs={"demo_ratio": 0.5, "intervention_routing": "online+demo"})
     if spec["algo"] == "sac":
+        # the shifted maps drawn at sampling time, as in the demo/online buffer of the other off-policy rows
+        kwargs.setdefault("replay_buffer_class", inner_buffer_class(env.observation_space))
         return SAC("MultiInputPolicy", env, seed=seed, buffer_size=buffer_size, policy_kwargs=policy_kwargs, **kwargs)
     if spec["algo"] == "ppo":
         return PPO("MultiInputPolicy", env, seed=seed, policy_kwargs=policy_kwargs, **kwargs)

@@ -31,6 +31,9 @@ from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples, ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecNormalize
 
+from share_rl_algos.vision.features import SHIFTED_KEY
+from share_rl_algos.vision.replay import ShiftedMapReplayBuffer, has_shifted_maps
+
 ROUTINGS = ("online", "online+demo", "demo")
 _ROW_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
 _PACKED = "_packed_rows"
@@ -101,12 +104,26 @@ def non_finite_fields(buffer: ReplayBuffer) -> list[str]:
 
 
 def bytes_per_transition(observation_space: spaces.Space, action_space: spaces.Box) -> int:
-    """Storage of one transition (obs + next obs + action + reward/done/timeout) in bytes."""
+    """Storage of one transition (obs + next obs + action + reward/done/timeout) in bytes, as the buffers
+    of :class:`DemoOnlineReplayBuffer` keep it (the next observation without its shifted maps, see
+    :class:`~share_rl_algos.vision.replay.ShiftedMapReplayBuffer`)."""
+    def size(space: spaces.Space) -> int:
+        return int(np.prod(space.shape)) * np.dtype(space.dtype).itemsize
+
     if isinstance(observation_space, spaces.Dict):
-        obs = sum(int(np.prod(s.shape)) * np.dtype(s.dtype).itemsize for s in observation_space.spaces.values())
+        obs = sum(size(s) for s in observation_space.spaces.values())
+        next_obs = obs - (size(observation_space[SHIFTED_KEY]) if has_shifted_maps(observation_space) else 0)
     else:
-        obs = int(np.prod(observation_space.shape)) * np.dtype(observation_space.dtype).itemsize
-    return 2 * obs + int(np.prod(action_space.shape)) * np.dtype(action_space.dtype).itemsize + 3 * 4
+        obs = next_obs = size(observation_space)
+    return obs + next_obs + size(action_space) + 3 * 4
+
+
+def inner_buffer_class(observation_space: spaces.Space) -> type[ReplayBuffer]:
+    """The SB3 buffer class for this space: random-shift maps drawn at sampling time when the observations
+    carry them (:class:`~share_rl_algos.vision.replay.ShiftedMapReplayBuffer`), else SB3's own."""
+    if has_shifted_maps(observation_space):
+        return ShiftedMapReplayBuffer
+    return DictReplayBuffer if isinstance(observation_space, spaces.Dict) else ReplayBuffer
 
 
 class DemoOnlineReplayBuffer(ReplayBuffer):
@@ -151,7 +168,7 @@ class DemoOnlineReplayBuffer(ReplayBuffer):
         self.intervention_routing = intervention_routing
         self.handle_timeout_termination = handle_timeout_termination
         self.optimize_memory_usage = False
-        inner = DictReplayBuffer if isinstance(observation_space, spaces.Dict) else ReplayBuffer
+        inner = inner_buffer_class(observation_space)
         kwargs = dict(device=device, n_envs=1, handle_timeout_termination=handle_timeout_termination)
         self.online = inner(buffer_size, observation_space, action_space, **kwargs)
         self.demo = inner(demo_buffer_size, observation_space, action_space, **kwargs)

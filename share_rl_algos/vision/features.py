@@ -9,10 +9,12 @@ flattened proprioceptive keys.
 
 Random-shift augmentation (DrQ / HIL-SERL pad-and-crop) within that budget: with
 ``image_shifts=K`` the wrapper also encodes K randomly shifted copies of each frame
-(``obs["image_features_shifted"]``, ``(K, C, h, w)``), and the extractor, in training mode
-(SB3's gradient steps), reads one of the K + 1 maps at random per sample; acting, evaluation and
-the target critic (always in eval mode) read the unshifted map. K encodes per env step instead of
-two per sample per gradient step.
+(``obs["image_features_shifted"]``, ``(K, C, h, w)``; one encoder call for the K + 1 frames). The
+replay buffers of the off-policy learners hand each gradient step one of a row's K + 1 maps, drawn
+per row (:class:`~share_rl_algos.vision.replay.ShiftedMapReplayBuffer`); given all K + 1 (SB3's own
+buffers), the extractor in training mode draws one per sample itself. Acting, evaluation and the
+target critic (always in eval mode) read the unshifted map. K encodes per env step instead of two per
+sample per gradient step.
 """
 
 from __future__ import annotations
@@ -87,14 +89,19 @@ def encode_observations(observations: dict, encoder: ResNet10 | None, image_shif
         return observations
     images = np.asarray(observations["image"])
     out = {k: v for k, v in observations.items() if k != "image"}
-    out[FEATURE_KEY] = encode_images(encoder, images)
-    if image_shifts > 0:
-        rng = rng if rng is not None else np.random.default_rng()
-        n = len(images)
-        shifts = th.as_tensor(rng.integers(-max_shift, max_shift + 1, (n * image_shifts, 2)))
-        frames = th.as_tensor(images).permute(0, 3, 1, 2).repeat_interleave(image_shifts, dim=0)
-        maps = encode_frames(encoder, shift_images(frames, shifts))
-        out[SHIFTED_KEY] = maps.reshape(n, image_shifts, *maps.shape[1:]).numpy().astype(np.float32)
+    if image_shifts <= 0:
+        out[FEATURE_KEY] = encode_images(encoder, images)
+        return out
+    rng = rng if rng is not None else np.random.default_rng()
+    n = len(images)
+    shifts = th.as_tensor(rng.integers(-max_shift, max_shift + 1, (n * image_shifts, 2)))
+    frames = th.as_tensor(images).permute(0, 3, 1, 2)
+    shifted = shift_images(frames.repeat_interleave(image_shifts, dim=0), shifts)
+    # one encoder call for the frames and their shifted copies (a batch of K + 1 costs less than K + 1 calls)
+    maps = encode_frames(encoder, th.cat([frames.float(), shifted]).contiguous(memory_format=th.channels_last))
+    maps = maps.numpy().astype(np.float32, copy=False)
+    out[FEATURE_KEY] = maps[:n]
+    out[SHIFTED_KEY] = maps[n:].reshape(n, image_shifts, *maps.shape[1:])
     return out
 
 

@@ -24,3 +24,12 @@ def test_vision_pipeline_and_bad_name() -> None:
     assert "image_features" in obs and "image" not in obs
     with pytest.raises(ValueError, match="unknown baseline"):
         make_env("DQN")
+
+
+def test_only_training_envs_encode_shifted_copies() -> None:
+    from share_rl_algos.vision.features import SHIFTED_KEY
+
+    train = make_env("SHaRe-RL", vision=True, training=True, interventions=False, image_shifts=2, max_episode_steps=2)
+    evaluation = make_env("SHaRe-RL", vision=True, training=False, image_shifts=2, max_episode_steps=2)
+    assert train.observation_space[SHIFTED_KEY].shape[0] == 2
+    assert SHIFTED_KEY not in evaluation.observation_space.spaces

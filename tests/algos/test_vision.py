@@ -86,7 +86,8 @@ def test_shifted_features_are_encodings_of_shifted_frames_and_leave_the_env_alon
     assert shifted.observation_space.contains(obs) and obs[SHIFTED_KEY].shape == (3, 128, 4, 4)
     # the shifts have their own generator: the env's reset pose and the unshifted map are unchanged
     np.testing.assert_array_equal(obs["state"], obs_plain["state"])
-    np.testing.assert_array_equal(obs[FEATURE_KEY], obs_plain[FEATURE_KEY])
+    # (encoded in one batch with its shifted copies: equal up to float rounding of the batched convolutions)
+    np.testing.assert_allclose(obs[FEATURE_KEY], obs_plain[FEATURE_KEY], atol=1e-4)
     assert not np.allclose(obs[SHIFTED_KEY][0], obs[FEATURE_KEY])
     # each shifted map is the encoding of the frame moved by one of the allowed shifts
     raw, _ = gym.make("ShareRL/HanDD-AMP-v3").reset(seed=4)
@@ -149,7 +150,13 @@ def test_rlpd_trains_with_shifted_features_and_demos() -> None:
     model.replay_buffer.add_demo_transitions(obs, nxt, np.zeros((4, 3), np.float32), np.zeros(4), np.zeros(4),
                                              np.zeros(4))
     model.learn(20)
-    assert model.replay_buffer.sample(8).observations[SHIFTED_KEY].shape == (8, 1, 128, 4, 4)
+    batch = model.replay_buffer.sample(8)  # one map per row, drawn by the buffer (tests/algos/test_shifted_replay.py)
+    assert batch.observations[FEATURE_KEY].shape == (8, 128, 4, 4) and SHIFTED_KEY not in batch.observations
+    # evaluation envs encode no shifted copies (make_env, training=False): the policy acts on the map alone
+    unshifted = {k: v for k, v in encoded.items() if k != SHIFTED_KEY}
+    action, _ = model.predict({k: v[0] for k, v in unshifted.items()}, deterministic=True)
+    with_shifts, _ = model.predict({k: v[0] for k, v in encoded.items()}, deterministic=True)
+    np.testing.assert_array_equal(action, with_shifts)
 
 
 def test_contrastive_loss_rewards_matching_views_and_views_stay_images() -> None:

@@ -21,11 +21,10 @@ included), env_steps_to_95, env_steps, wall_time_s, the curve and the commits tr
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
-from share_rl.harness.table1 import exit_if_failed, run_all
+from share_rl.harness.table1 import exit_if_failed, experiment_parser, run_all
 from share_rl.harness.train import net_fingerprint, run_dir
 from share_rl.results import RESULTS_DIR, merge_results
 from share_rl_envs.primitives import MPNet
@@ -122,17 +121,11 @@ def plot(records: list[dict], path: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = experiment_parser(__doc__, "speed", RUN_ROOT)
     # the harness trains on HanDD (Table 1's connector); the other connectors' nets are checked by
     # tests/primitives/test_inference.py
     parser.add_argument("--connectors", nargs="+", default=["handd"], choices=["handd"])
-    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
     parser.add_argument("--nets", nargs="+", default=list(NETS), choices=NETS)
-    parser.add_argument("--profile", default="speed", help="the budget (default: speed; tiny to smoke-test)")
-    parser.add_argument("--jobs", type=int, default=2, help="runs at a time (each gets cores/jobs torch threads)")
-    parser.add_argument("--collect", action="store_true", help="do not train: only collect finished runs")
-    parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
-    parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
     args = parser.parse_args(argv)
     failed: list[str] = []
     for connector in args.connectors:

@@ -14,11 +14,10 @@ train_git_revs. Targets: >= 80 % on each unseen connector, HanDD >= 95 %. Figure
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-from share_rl.harness.table1 import exit_if_failed, generalization_records, load_results, run_all
-from share_rl.results import RESULTS_DIR, merge_results
+from share_rl.harness.table1 import exit_if_failed, experiment_parser, generalization_records, load_results, run_all
+from share_rl.results import merge_results
 
 ROW = "SHaRe-RL"
 RUN_ROOT = Path("runs") / "zero_shot"
@@ -51,13 +50,7 @@ def plot(records: list[dict], path: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
-    parser.add_argument("--profile", default="paper", help="the budget (default: paper; tiny to smoke-test)")
-    parser.add_argument("--jobs", type=int, default=2, help="runs at a time (each gets cores/jobs torch threads)")
-    parser.add_argument("--collect", action="store_true", help="do not train: only collect finished runs")
-    parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
-    parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
+    parser = experiment_parser(__doc__, "paper", RUN_ROOT)
     args = parser.parse_args(argv)
     failed = [] if args.collect else run_all([ROW], args.seeds, args.profile, args.jobs, args.run_root)
     results = [r for r in load_results(args.profile, args.run_root) if r["row"] == ROW and r["seed"] in args.seeds]

@@ -20,13 +20,15 @@ from importlib import metadata
 from pathlib import Path
 
 _CHECKOUT = Path(__file__).resolve().parents[1]
+#: Where a clone's committed results live, relative to the checkout.
+RESULTS_SUBDIR = "benchmarks/results"
 _PACKAGES = ("share-rl", "mujoco", "numpy", "torch", "gymnasium", "stable-baselines3")
 
 
 def _default_results_dir() -> Path:
     if os.environ.get("SHARE_RL_RESULTS_DIR"):
         return Path(os.environ["SHARE_RL_RESULTS_DIR"])
-    committed = _CHECKOUT / "benchmarks" / "results"
+    committed = _CHECKOUT / RESULTS_SUBDIR
     return committed if committed.is_dir() else Path("results")
 
 
@@ -63,15 +65,16 @@ def versions() -> dict:
 
 
 def git_rev() -> str:
-    """Commit of the checkout (``+dirty`` when the tree has uncommitted changes); ``"unknown"`` when the
-    package was installed from a wheel rather than a clone."""
+    """Commit of the checkout (``+dirty`` when the tree has uncommitted changes outside
+    ``benchmarks/results/``: results written by an earlier benchmark of the same commit are outputs, not
+    code); ``"unknown"`` when the package was installed from a wheel rather than a clone."""
     root = _CHECKOUT
     if not (root / ".git").exists():
         return "unknown"
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                f":(exclude){RESULTS_SUBDIR}"], cwd=root, capture_output=True, text=True, check=True)
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     return rev.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")

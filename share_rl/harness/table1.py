@@ -84,16 +84,23 @@ def run_all(rows: list[str], seeds: list[int], profile: str, jobs: int, root: Pa
     return failed
 
 
-def arms_parser(doc: str, arms: list[str], profile: str) -> argparse.ArgumentParser:
-    """The command line of an experiment that compares SHaRe-RL ``arms`` (runs the missing ones, then collects)."""
+def experiment_parser(doc: str, profile: str, run_root: Path = RUN_ROOT) -> argparse.ArgumentParser:
+    """The command line every multi-run experiment shares (runs the missing runs, then collects): ``--seeds``,
+    ``--jobs``, ``--profile``, ``--collect``, ``--run-root``, ``--results-dir``."""
     parser = argparse.ArgumentParser(description=doc.split("\n")[0])
     parser.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS))
     parser.add_argument("--jobs", type=int, default=2, help="runs at a time (each gets cores/jobs torch threads)")
-    parser.add_argument("--arms", nargs="+", default=arms, choices=arms)
     parser.add_argument("--profile", default=profile, help=f"the budget (default: {profile}; tiny to smoke-test)")
     parser.add_argument("--collect", action="store_true", help="do not train: only collect finished runs")
-    parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
+    parser.add_argument("--run-root", type=Path, default=run_root)
     parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
+    return parser
+
+
+def arms_parser(doc: str, arms: list[str], profile: str) -> argparse.ArgumentParser:
+    """:func:`experiment_parser` for an experiment that compares SHaRe-RL ``arms`` (``--arms``)."""
+    parser = experiment_parser(doc, profile)
+    parser.add_argument("--arms", nargs="+", default=arms, choices=arms)
     return parser
 
 

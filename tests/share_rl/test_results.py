@@ -49,3 +49,26 @@ def test_merge_replaces_what_it_supersedes_and_a_failed_write_keeps_the_old_file
         _results.write_results("demo", [{"id": 9}], tmp_path)
     assert path.read_text() == before
     assert not list(tmp_path.glob("*.tmp")), "the failed write's temporary file must not be left behind"
+
+
+def test_git_rev_is_dirty_for_code_changes_but_not_for_rewritten_results(tmp_path, monkeypatch):
+    import subprocess
+
+    def git(*args):
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                       capture_output=True)
+
+    results = tmp_path / _results.RESULTS_SUBDIR
+    results.mkdir(parents=True)
+    (results / "speed.json").write_text("{}")
+    (tmp_path / "code.py").write_text("x = 1\n")
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-q", "-m", "start")
+    monkeypatch.setattr(_results, "_CHECKOUT", tmp_path)
+    clean = _results.git_rev()
+    assert len(clean) == 40 and not clean.endswith("+dirty")
+    (results / "speed.json").write_text('{"records": []}')  # an earlier benchmark of this commit wrote its result
+    assert _results.git_rev() == clean
+    (tmp_path / "code.py").write_text("x = 2\n")
+    assert _results.git_rev() == clean + "+dirty"

@@ -423,9 +423,11 @@ def section_throughput(results_dir: Path) -> list[str]:
               "RL steps/s with random actions, resets included; ratio vs bare = wall time per RL step over "
               "the bare physics (50 `mj_step` per control step) + one render with vision. Several envs: "
               "`AsyncVectorEnv` workers.", "", source("env_throughput", env), ""]
-    lines += md_table(("Env", "Vision", "Envs", "Steps/s", "Ratio vs bare"),
+    lines += md_table(("Env", "Vision", "Envs", "Steps/s", "Ratio vs bare", "Reset [ms]"),
                       [[r["env_id"], "on" if r["vision"] else "off", r["n_envs"], num(r["steps_per_s"], 0),
-                        num(r.get("ratio_vs_bare"), 2)] for r in env["records"]])
+                        num(r.get("ratio_vs_bare"), 2), num(r.get("reset_ms"), 0)] for r in env["records"]])
+    if any("reset_ms" in r for r in env["records"]):
+        lines += ["Reset: one seeded `reset` on its own (the AMP env's scripted MP6 retract and MP1 approach).", ""]
     phys = load("physics_throughput", results_dir)
     lines += ["### Physics", "",
               "One 10 Hz control step of `InsertionSim` (50 physics steps at 500 Hz, limiter at 100 Hz) "
@@ -435,12 +437,19 @@ def section_throughput(results_dir: Path) -> list[str]:
                       [[r["scenario"], "on" if r["render"] else "off", num(r["steps_per_s"], 0),
                         num(r["bare_steps_per_s"], 0), num(r["ratio_vs_bare"], 2)] for r in phys["records"]])
     learner = load("learner_throughput", results_dir)
+    spaces = next((r["observation_space"] for r in learner["records"] if r.get("observation_space")), None)
+    space = (", observations " + ", ".join(f"`{k}` {tuple(v)}" for k, v in spaces.items())) if spaces else \
+        " (the HanDD-AMP no-vision state)"
     lines += ["### Learner", "",
-              "Gradient steps/s on the HanDD-AMP no-vision state, batch 256, 2 × 256 SiLU networks.", "",
+              f"Cost of a gradient step, batch 256, 2 × 256 SiLU networks{space}; RLPD timed as `learn` runs "
+              "it (`train(gradient_steps=UTD)`, actor and temperature once per call) over its UTD.", "",
               source("learner_throughput", learner), ""]
-    lines += md_table(("Algorithm", "Critics", "Batch", "Torch threads", "Gradient steps/s", "Cost vs SAC"),
-                      [[r["algo"], r["n_critics"], r["batch_size"], r["torch_threads"], num(r["grad_steps_per_s"], 1),
-                        num(r["cost_vs_sac"], 2)] for r in learner["records"]])
+    lines += md_table(("Algorithm", "Critics", "UTD", "Torch threads", "ms per gradient step", "Cost vs SAC",
+                       "Target"),
+                      [[r["algo"], r["n_critics"], r.get("utd", "-"), r["torch_threads"],
+                        num(r["ms_per_grad_step"] if "ms_per_grad_step" in r else 1e3 / r["grad_steps_per_s"], 1), num(r["cost_vs_sac"], 2),
+                        f"≤ {r['target_cost_vs_sac']}" if r.get("target_cost_vs_sac") else "-"]
+                       for r in learner["records"]])
     dist = load("distributed_throughput", results_dir)
     lines += ["### Distributed (Ray)", "",
               f"Env `{dist.get('env_id')}`, vision {'on' if dist.get('vision') else 'off'}. Phase `collect`: no "
@@ -454,6 +463,28 @@ def section_throughput(results_dir: Path) -> list[str]:
     if dist.get("note"):
         lines += [f"Note recorded with the run: {dist['note']}", ""]
     return lines
+
+
+def section_learning_speed(results_dir: Path) -> list[str]:
+    if not (results_dir / "learning_speed.json").is_file():
+        return absent("Learning speed", "learning_speed", "python -m benchmarks.learning_speed")
+    data = load("learning_speed", results_dir)
+    target = data.get("target_wall_s_to_95")
+    lines = ["## Learning speed", "",
+             "SHaRe-RL with the Table-1 row's settings until the first evaluation (10 rollouts) at ≥ 95 %, one "
+             "run alone on the machine per seed (`speed` profile: evaluated every 500 env steps, at most 20k). "
+             "Wall time: the harness's run clock (training and evaluations), from the first env step"
+             + (f"; target ≤ {target:.0f} s." if target else "."), "", source("learning_speed", data), ""]
+    lines += md_table(("Seed", "Env", "Threads", "Env steps to 95 %", "Wall to 95 % [s]", "s per 1000 steps",
+                       "Final success [%]", "Earlier run: steps to 95 %", "Target met"),
+                      [[r["seed"], r.get("env_id"), r["threads"], r.get("env_steps_to_95") or "not reached",
+                        num(r.get("wall_s_to_95"), 0), num(r.get("wall_s_per_1000_steps"), 0),
+                        percent(r.get("final_success_rate")),
+                        ((r.get("before") or {}).get("steps_to_95") or "not reached") if r.get("before") else "-",
+                        mark(r.get("meets_target"))] for r in by_seed(data["records"])])
+    lines += ["Earlier run: the finished paper-profile run of the same seed named in the record's `before` "
+              "(its env id and commits there; evaluated every 2000 env steps).", ""]
+    return lines + figure(results_dir, "learning_speed.png", "SHaRe-RL success per env step, now and before")
 
 
 def section_encoder_probe(results_dir: Path) -> list[str]:
@@ -655,7 +686,7 @@ def section_faults(results_dir: Path) -> list[str]:
 
 
 SECTIONS = (section_table1, section_generalization, section_operators, section_collision, section_force_safety,
-            section_interventions, section_throughput,
+            section_interventions, section_throughput, section_learning_speed,
             section_encoder_probe, section_encoder_throughput, section_classifier, section_variants, section_cycle_time,
             section_temperature,
             section_policy_gain, section_mpnet_inference, section_quick_learning, section_faults)

@@ -82,7 +82,7 @@ def encode_images(encoder: ResNet10, images: np.ndarray, chunk: int = 128) -> np
 
 
 def encode_observations(observations: dict, encoder: ResNet10 | None, image_shifts: int = 0, max_shift: int = 4,
-                        rng: np.random.Generator | None = None) -> dict:
+                        rng: np.random.Generator | None = None, chunk: int = 128) -> dict:
     """Batched raw observations -> the :class:`EncodedImageWrapper` layout (``image`` -> ``image_features``
     and, with ``image_shifts`` > 0, ``image_features_shifted`` from random shifts in ``[-max_shift, max_shift]``)."""
     if "image" not in observations:
@@ -95,13 +95,20 @@ def encode_observations(observations: dict, encoder: ResNet10 | None, image_shif
     rng = rng if rng is not None else np.random.default_rng()
     n = len(images)
     shifts = th.as_tensor(rng.integers(-max_shift, max_shift + 1, (n * image_shifts, 2)))
-    frames = th.as_tensor(images).permute(0, 3, 1, 2)
-    shifted = shift_images(frames.repeat_interleave(image_shifts, dim=0), shifts)
-    # one encoder call for the frames and their shifted copies (a batch of K + 1 costs less than K + 1 calls)
-    maps = encode_frames(encoder, th.cat([frames.float(), shifted]).contiguous(memory_format=th.channels_last))
-    maps = maps.numpy().astype(np.float32, copy=False)
-    out[FEATURE_KEY] = maps[:n]
-    out[SHIFTED_KEY] = maps[n:].reshape(n, image_shifts, *maps.shape[1:])
+    plain, shifted = [], []
+    # a chunk of frames at a time (bounded memory for a whole demo dataset); within it one encoder call for the
+    # frames and their shifted copies (a batch of K + 1 costs less than K + 1 calls)
+    step = max(1, chunk // (image_shifts + 1))
+    for start in range(0, n, step):
+        frames = th.as_tensor(images[start:start + step]).permute(0, 3, 1, 2)
+        moved = shift_images(frames.repeat_interleave(image_shifts, dim=0),
+                             shifts[start * image_shifts:(start + len(frames)) * image_shifts])
+        both = th.cat([frames.float(), moved]).contiguous(memory_format=th.channels_last)
+        maps = encode_frames(encoder, both, chunk).numpy().astype(np.float32, copy=False)
+        plain.append(maps[:len(frames)])
+        shifted.append(maps[len(frames):].reshape(len(frames), image_shifts, *maps.shape[1:]))
+    out[FEATURE_KEY] = np.concatenate(plain) if len(plain) > 1 else plain[0]
+    out[SHIFTED_KEY] = np.concatenate(shifted) if len(shifted) > 1 else shifted[0]
     return out
 
 

@@ -170,3 +170,16 @@ def test_contrastive_loss_rewards_matching_views_and_views_stay_images() -> None
     view = augment(frames)
     assert view.shape == frames.shape and float(view.min()) >= 0 and float(view.max()) <= 255
     assert not th.equal(view, frames.float())
+
+
+def test_encoding_in_chunks_draws_the_same_shifts_and_maps() -> None:
+    from share_rl_algos.vision.features import encode_observations
+
+    rng = np.random.default_rng(0)
+    frames = {"image": rng.integers(0, 256, (5, 128, 128, 3), dtype=np.uint8), "state": np.zeros((5, 2))}
+    encoder = load_encoder()
+    whole = encode_observations(frames, encoder, image_shifts=2, rng=np.random.default_rng(3))
+    chunked = encode_observations(frames, encoder, image_shifts=2, rng=np.random.default_rng(3), chunk=4)  # 1 frame
+    assert whole[SHIFTED_KEY].shape == chunked[SHIFTED_KEY].shape == (5, 2, 128, 4, 4)
+    for key in (FEATURE_KEY, SHIFTED_KEY):
+        np.testing.assert_allclose(chunked[key], whole[key], atol=1e-4)

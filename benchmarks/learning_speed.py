@@ -13,6 +13,7 @@ finished paper-profile runs of the row under another run root (each record keeps
 ``wall_s_to_95`` <= 600 s. The file is written after each seed.
 
     python -m benchmarks.learning_speed [--seeds 0 1] [--before-run-root runs/zero_shot]
+    python -m benchmarks.learning_speed --plot-only   # redraw the figure from the JSON
 """
 
 from __future__ import annotations
@@ -50,13 +51,13 @@ def measure(seed: int, threads: int, root: Path = RUN_ROOT) -> dict:
     }
 
 
-def before_curves(seeds: list[int]) -> dict[int, list[dict]]:
-    """The committed Table-1 SHaRe-RL curves (paper profile) of ``seeds``, for the side-by-side figure."""
+def before_curves(seeds: list[int]) -> dict[int, dict]:
+    """The committed Table-1 SHaRe-RL runs (paper profile) of ``seeds``: their env id and curve, for the figure."""
     path = RESULTS_DIR / "table1.json"
     if not path.is_file():
         return {}
     records = json.loads(path.read_text())["records"]
-    return {r["seed"]: r["curve"] for r in records
+    return {r["seed"]: {"env_id": r.get("env_id"), "curve": r["curve"]} for r in records
             if r.get("row") == ROW and r.get("profile") == "paper" and r["seed"] in seeds and r.get("curve")}
 
 
@@ -83,8 +84,8 @@ def plot(records: list[dict], before: dict, path: Path) -> Path:
                         label=f"now ({r['env_id']}), s{r['seed']}")
         old = before.get(r["seed"])
         if old:
-            ax.plot([h["env_steps"] for h in old], [h["success_rate"] for h in old], "--", color=line.get_color(),
-                    label=f"table1.json paper profile, s{r['seed']}")
+            ax.plot([h["env_steps"] for h in old["curve"]], [h["success_rate"] for h in old["curve"]], "--",
+                    color=line.get_color(), label=f"table1.json paper profile ({old['env_id']}), s{r['seed']}")
         if r.get("before"):
             curve = r["before"]["curve"]
             ax.plot([h["env_steps"] for h in curve], [h["success_rate"] for h in curve], ":", color=line.get_color(),
@@ -92,7 +93,7 @@ def plot(records: list[dict], before: dict, path: Path) -> Path:
     ax.axhline(0.95, color="k", lw=0.6, ls=":")
     ax.set_xlabel("env steps")
     ax.set_ylabel("eval success rate")
-    ax.set_title("SHaRe-RL: success per env step, now vs the committed Table-1 runs")
+    ax.set_title("SHaRe-RL: success per env step, now and in earlier runs of the same seeds")
     ax.legend(fontsize=7)
     fig.tight_layout()
     return save_figure(fig, path)
@@ -107,7 +108,14 @@ def main() -> None:
                         help="a run root holding finished paper-profile runs of the row (e.g. runs/zero_shot) to "
                              "compare success per env step with")
     parser.add_argument("--results-dir", type=Path, default=None, help="where to write (default: benchmarks/results)")
+    parser.add_argument("--plot-only", action="store_true", help="redraw the figure from the written JSON, train nothing")
     args = parser.parse_args()
+    if args.plot_only:
+        path = (args.results_dir or RESULTS_DIR) / "learning_speed.json"
+        records = json.loads(path.read_text())["records"]
+        plot(records, before_curves([r["seed"] for r in records]), path.with_suffix(".png"))
+        print("wrote", path.with_suffix(".png"))
+        return
     records = []
     for seed in args.seeds:
         r = measure(seed, args.threads, args.run_root)

@@ -10,7 +10,7 @@ puts the success curves next to the committed Table-1 SHaRe-RL runs (``table1.js
 profile) of the same seeds: success per env step before and now; ``--before-run-root`` adds the
 finished paper-profile runs of the row under another run root (each record keeps that curve in
 ``before``, with its env id and commits, so the figure is redrawn from the JSON alone). Target:
-``wall_s_to_95`` <= 600 s. The file is written after each seed.
+``wall_s_to_95`` <= 600 s. The file is written after each seed; other seeds' stored records stay.
 
     python -m benchmarks.learning_speed [--seeds 0 1] [--before-run-root runs/zero_shot]
     python -m benchmarks.learning_speed --plot-only   # redraw the figure from the JSON
@@ -56,7 +56,7 @@ def before_curves(seeds: list[int]) -> dict[int, dict]:
     path = RESULTS_DIR / "table1.json"
     if not path.is_file():
         return {}
-    records = json.loads(path.read_text())["records"]
+    records = json.loads(path.read_text()).get("records", [])
     return {r["seed"]: {"env_id": r.get("env_id"), "curve": r["curve"]} for r in records
             if r.get("row") == ROW and r.get("profile") == "paper" and r["seed"] in seeds and r.get("curve")}
 
@@ -116,6 +116,10 @@ def main() -> None:
         plot(records, before_curves([r["seed"] for r in records]), path.with_suffix(".png"))
         print("wrote", path.with_suffix(".png"))
         return
+    path = (args.results_dir or RESULTS_DIR) / "learning_speed.json"
+    # the other seeds' stored records stay (a later `--seeds 2` adds a seed, it does not drop 0 and 1)
+    kept = [r for r in json.loads(path.read_text()).get("records", [])
+            if r.get("seed") not in args.seeds] if path.is_file() else []
     records = []
     for seed in args.seeds:
         r = measure(seed, args.threads, args.run_root)
@@ -125,8 +129,9 @@ def main() -> None:
         print(f"s{seed}: 95 % at {r['env_steps_to_95']} env steps, {r['wall_s_to_95']} s "
               f"({r['wall_s_per_1000_steps']:.0f} s per 1000 steps)", flush=True)
         # after each seed: a session that ends mid-way keeps the seeds it finished
-        path = write_results("learning_speed", records, args.results_dir, target_wall_s_to_95=TARGET_S)
-        plot(records, before_curves(args.seeds), path.with_suffix(".png"))
+        everything = sorted(kept + records, key=lambda rec: rec["seed"])
+        path = write_results("learning_speed", everything, args.results_dir, target_wall_s_to_95=TARGET_S)
+        plot(everything, before_curves([rec["seed"] for rec in everything]), path.with_suffix(".png"))
         print("wrote", path, "and", path.with_suffix(".png"), flush=True)
 
 

@@ -89,8 +89,10 @@ def encode_observations(observations: dict, encoder: ResNet10 | None, image_shif
         return observations
     images = np.asarray(observations["image"])
     out = {k: v for k, v in observations.items() if k != "image"}
-    if image_shifts <= 0:
-        out[FEATURE_KEY] = encode_images(encoder, images)
+    if image_shifts <= 0 or len(images) == 0:
+        out[FEATURE_KEY] = encode_images(encoder, images, chunk)
+        if image_shifts > 0:
+            out[SHIFTED_KEY] = np.zeros((0, image_shifts, *out[FEATURE_KEY].shape[1:]), np.float32)
         return out
     rng = rng if rng is not None else np.random.default_rng()
     n = len(images)

@@ -183,3 +183,5 @@ def test_encoding_in_chunks_draws_the_same_shifts_and_maps() -> None:
     assert whole[SHIFTED_KEY].shape == chunked[SHIFTED_KEY].shape == (5, 2, 128, 4, 4)
     for key in (FEATURE_KEY, SHIFTED_KEY):
         np.testing.assert_allclose(chunked[key], whole[key], atol=1e-4)
+    empty = encode_observations({k: v[:0] for k, v in frames.items()}, encoder, image_shifts=2)
+    assert empty[FEATURE_KEY].shape == (0, 128, 4, 4) and empty[SHIFTED_KEY].shape == (0, 2, 128, 4, 4)

@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from share_rl.harness.train import clear_run, run, run_dir
-from share_rl.results import RESULTS_DIR, write_results
+from share_rl.results import RESULTS_DIR, stored_records, write_results
 
 ROW, PROFILE = "SHaRe-RL", "speed"
 RUN_ROOT = Path("runs") / "learning_speed"
@@ -110,16 +110,14 @@ def main() -> None:
     parser.add_argument("--results-dir", type=Path, default=None, help="where to write (default: benchmarks/results)")
     parser.add_argument("--plot-only", action="store_true", help="redraw the figure from the written JSON, train nothing")
     args = parser.parse_args()
+    path = (args.results_dir or RESULTS_DIR) / "learning_speed.json"
     if args.plot_only:
-        path = (args.results_dir or RESULTS_DIR) / "learning_speed.json"
-        records = json.loads(path.read_text())["records"]
+        records = stored_records(path)
         plot(records, before_curves([r["seed"] for r in records]), path.with_suffix(".png"))
         print("wrote", path.with_suffix(".png"))
         return
-    path = (args.results_dir or RESULTS_DIR) / "learning_speed.json"
     # the other seeds' stored records stay (a later `--seeds 2` adds a seed, it does not drop 0 and 1)
-    kept = [r for r in json.loads(path.read_text()).get("records", [])
-            if r.get("seed") not in args.seeds] if path.is_file() else []
+    kept = [r for r in stored_records(path) if r.get("seed") not in args.seeds]
     records = []
     for seed in args.seeds:
         r = measure(seed, args.threads, args.run_root)

@@ -112,7 +112,8 @@ def _exclusive(folder: Path, name: str) -> Iterator[None]:
         yield
 
 
-def _stored_records(path: Path) -> list[dict]:
+def stored_records(path: Path) -> list[dict]:
+    """The records of a result file, none when it does not exist."""
     return json.loads(path.read_text())["records"] if path.is_file() else []
 
 
@@ -125,7 +126,7 @@ def merge_results(name: str, records: list[dict], replaces: Callable[[dict], boo
     (two ``policy_gain`` runs, say) do not drop each other's records."""
     folder = Path(results_dir) if results_dir is not None else RESULTS_DIR
     with _exclusive(folder, name):
-        merged = [r for r in _stored_records(folder / f"{name}.json") if not replaces(r)] + list(records)
+        merged = [r for r in stored_records(folder / f"{name}.json") if not replaces(r)] + list(records)
         if merged:
             write_results(name, merged, folder)
     return merged

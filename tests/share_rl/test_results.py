@@ -12,14 +12,14 @@ from share_rl import results as _results
 
 
 def test_concurrent_merges_keep_every_record(tmp_path, monkeypatch):
-    read = _results._stored_records
+    read = _results.stored_records
 
     def slow_read(path):  # widen the read-modify-write window so that unlocked merges would interleave
         records = read(path)
         time.sleep(0.3)
         return records
 
-    monkeypatch.setattr(_results, "_stored_records", slow_read)
+    monkeypatch.setattr(_results, "stored_records", slow_read)
     monkeypatch.setattr(_results, "git_rev", lambda: "abc")
     threads = [threading.Thread(target=_results.merge_results, args=("demo", [{"id": i}], lambda r: False, tmp_path))
                for i in range(3)]

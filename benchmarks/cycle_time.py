@@ -5,9 +5,10 @@ The target is a SHaRe-RL cycle time below the scripted expert's (the Human row; 
 start poses (``policy_gain.json``), and its evaluations slowed from 9.4 s at 12k env steps while
 its auto-tuned temperature kept rising (see :data:`share_rl.harness.configs.CYCLE_TIME_VARIANTS`). The
 arms train on the ``paper`` profile (20k env steps, two runs sharing the two cores) and are scored
-by the same final evaluation as the table. Each arm is its ``base`` row with one setting changed
-(the Table-1 ``SHaRe-RL``, or another arm). The ``SHaRe-RL`` arm is the table's own run
-(``runs/table1/paper/SHaRe-RL``), not trained again.
+by the same final evaluation as the table. ``SHaRe-RL_auto-temperature`` is the row as it was (the
+temperature auto-tuned from 0.01, γ 0.99); each further arm changes one setting of the arm before it. These
+runs chose today's SHaRe-RL row (the last arm's settings); the committed records from before that name the
+auto-tuned arm ``SHaRe-RL``.
 
     python -m benchmarks.cycle_time [--seeds 0 1] [--jobs 2]   # runs the missing arms, then collects
     python -m benchmarks.cycle_time --collect                  # collect finished runs only
@@ -36,7 +37,7 @@ from share_rl.harness.table1 import (arm_records, arms_parser, exit_if_failed, l
 from share_rl.harness.figures import save_figure  # noqa: E402
 
 PROFILE = "paper"
-ARMS = ["SHaRe-RL", *CYCLE_TIME_VARIANTS]
+ARMS = list(CYCLE_TIME_VARIANTS)
 FIELDS = ("seed", "profile", "env_id", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
           "wall_time_s", "steps_to_95", "wall_time_to_95_s", "final_intervention_rate", "jobs", "train_git_revs",
           "curve")

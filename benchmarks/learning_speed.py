@@ -8,8 +8,10 @@ and evaluations, from the first env step; building the envs, loading the encoder
 before it and are in ``process_wall_s``, with the final evaluation), ``wall_s_per_1000_steps``, the curve and the commits it trained from. The figure
 puts the success curves next to the committed Table-1 SHaRe-RL runs (``table1.json``, paper
 profile) of the same seeds: success per env step before and now; ``--before-run-root`` adds the
-finished paper-profile runs of the row under another run root (each record keeps that curve in
-``before``, with its env id and commits, so the figure is redrawn from the JSON alone). Target:
+finished paper-profile runs of the row under another run root; without it, a seed's stored record
+(the previous measurement) is the comparison. Each record keeps that curve in ``before``, with its env
+id and commits, so the figure is redrawn from the JSON alone; ``algorithm`` holds the row's temperature
+(``ent_coef``) and ``gamma``. Target:
 ``wall_s_to_95`` <= 600 s. The file is written after each seed; other seeds' stored records stay.
 
     python -m benchmarks.learning_speed [--seeds 0 1] [--before-run-root runs/zero_shot]
@@ -24,6 +26,7 @@ import os
 import time
 from pathlib import Path
 
+from share_rl.harness.configs import algorithm_settings, get_row
 from share_rl.harness.train import clear_run, run, run_dir
 from share_rl.results import RESULTS_DIR, stored_records, write_results
 
@@ -46,6 +49,7 @@ def measure(seed: int, threads: int, root: Path = RUN_ROOT) -> dict:
         "env_steps": result["env_steps"], "wall_time_s": result["wall_time_s"], "process_wall_s": total,
         "final_success_rate": result["success_rate"], "meets_target": wall is not None and wall <= TARGET_S,
         "train_git_revs": result["train_git_revs"],
+        "algorithm": {k: algorithm_settings(get_row(ROW)).get(k) for k in ("ent_coef", "gamma")},
         "curve": [{k: h[k] for k in ("env_steps", "success_rate", "wall_time_s", "intervention_rate")}
                   for h in result["curve"]],
     }
@@ -68,9 +72,18 @@ def earlier_run(seed: int, root: Path) -> dict | None:
     if not path.is_file():
         return None
     result = json.loads(path.read_text())
-    return {"source": str(path), "env_id": result.get("env_id"), "train_git_revs": result.get("train_git_revs"),
-            "steps_to_95": result.get("steps_to_95"),
+    return {"source": str(path), "kind": "earlier paper-profile run", "env_id": result.get("env_id"),
+            "train_git_revs": result.get("train_git_revs"), "steps_to_95": result.get("steps_to_95"),
             "curve": [{k: h[k] for k in ("env_steps", "success_rate")} for h in result.get("curve", [])]}
+
+
+def previous_measurement(record: dict) -> dict:
+    """A stored ``learning_speed`` record of a seed as the ``before`` of the seed's new measurement: the
+    curves side by side when the row's settings change (the earlier record's own ``before`` is dropped)."""
+    return {"source": "learning_speed.json", "kind": "previous learning_speed run", "env_id": record.get("env_id"),
+            "train_git_revs": record.get("train_git_revs"), "steps_to_95": record.get("env_steps_to_95"),
+            "wall_s_to_95": record.get("wall_s_to_95"), "algorithm": record.get("algorithm"),
+            "curve": [{k: h[k] for k in ("env_steps", "success_rate")} for h in record.get("curve", [])]}
 
 
 def plot(records: list[dict], before: dict, path: Path) -> Path:
@@ -89,7 +102,8 @@ def plot(records: list[dict], before: dict, path: Path) -> Path:
         if r.get("before"):
             curve = r["before"]["curve"]
             ax.plot([h["env_steps"] for h in curve], [h["success_rate"] for h in curve], ":", color=line.get_color(),
-                    label=f"earlier paper-profile run ({r['before']['env_id']}), s{r['seed']}")
+                    label=f"{r['before'].get('kind', 'earlier paper-profile run')} ({r['before']['env_id']}), "
+                          f"s{r['seed']}")
     ax.axhline(0.95, color="k", lw=0.6, ls=":")
     ax.set_xlabel("env steps")
     ax.set_ylabel("eval success rate")
@@ -106,7 +120,7 @@ def main() -> None:
     parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
     parser.add_argument("--before-run-root", type=Path, default=None,
                         help="a run root holding finished paper-profile runs of the row (e.g. runs/zero_shot) to "
-                             "compare success per env step with")
+                             "compare success per env step with (default: the seed's stored learning_speed record)")
     parser.add_argument("--results-dir", type=Path, default=None, help="where to write (default: benchmarks/results)")
     parser.add_argument("--plot-only", action="store_true", help="redraw the figure from the written JSON, train nothing")
     args = parser.parse_args()
@@ -117,12 +131,16 @@ def main() -> None:
         print("wrote", path.with_suffix(".png"))
         return
     # the other seeds' stored records stay (a later `--seeds 2` adds a seed, it does not drop 0 and 1)
-    kept = [r for r in stored_records(path) if r.get("seed") not in args.seeds]
+    stored = stored_records(path)
+    kept = [r for r in stored if r.get("seed") not in args.seeds]
+    previous = {r["seed"]: previous_measurement(r) for r in stored if r.get("seed") in args.seeds}
     records = []
     for seed in args.seeds:
         r = measure(seed, args.threads, args.run_root)
         if args.before_run_root is not None:
             r["before"] = earlier_run(seed, args.before_run_root)
+        elif seed in previous:
+            r["before"] = previous[seed]
         records.append(r)
         print(f"s{seed}: 95 % at {r['env_steps_to_95']} env steps, {r['wall_s_to_95']} s "
               f"({r['wall_s_per_1000_steps']:.0f} s per 1000 steps)", flush=True)

@@ -5,9 +5,11 @@ an entropy target of -|A|/2. The BC term holds the policy's entropy far below th
 only grows: to ~0.8 in SHaRe-RL and ~1.2 without interventions. Once alpha * log(pi) and the BC loss
 (both O(1)) outweigh the sparse reward's Q (<= 1), the critic stops steering: SHaRe-RL's episodes
 lengthen, and the no-interventions policy, which reached 90 / 70 % at 6k steps, collapses to 0 %.
-Each arm here is a Table-1 row (its ``base``) with alpha fixed at 0.01
-(:data:`share_rl.harness.configs.FIXED_TEMPERATURE`), on the ``paper`` profile; the bases are the table's
-own runs, not trained again.
+Each arm is the row as it was then (its ``base``: ``SHaRe-RL_auto-temperature``,
+``SHaRe-RL_no-interventions_auto-temperature``; γ 0.99) with alpha fixed at 0.01
+(:data:`share_rl.harness.configs.FIXED_TEMPERATURE`), on the ``paper`` profile. The Table-1 rows have
+trained with the fixed temperature (and γ 0.97) since; the committed records from before that name the
+auto-tuned runs by the rows' names (``SHaRe-RL``, ``SHaRe-RL_no-interventions``).
 
     python -m benchmarks.temperature [--seeds 0 1] [--jobs 2]   # runs the missing arms, then collects
     python -m benchmarks.temperature --collect                  # collect finished runs only
@@ -31,15 +33,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from share_rl.harness.configs import TEMPERATURE_VARIANTS, changes_from_base, get_row  # noqa: E402
+from share_rl.harness.configs import changes_from_base, get_row  # noqa: E402
 from share_rl.harness.table1 import (arm_records, arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
                               sem)
 from share_rl.harness.figures import save_figure  # noqa: E402
 from share_rl.harness.train import run_dir  # noqa: E402
 
 PROFILE = "paper"
-#: The fixed-temperature arms; each is compared with its base row.
-ARMS = ["SHaRe-RL_fixed-temperature", *TEMPERATURE_VARIANTS]
+#: The fixed-temperature arms; each is compared with its base, the auto-tuned run.
+ARMS = ["SHaRe-RL_fixed-temperature", "SHaRe-RL_no-interventions_fixed-temperature"]
 BASES = [get_row(arm).base for arm in ARMS]
 FIELDS = ("seed", "profile", "env_id", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
           "wall_time_s", "steps_to_95", "final_intervention_rate", "jobs", "train_git_revs", "curve")

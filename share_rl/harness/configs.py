@@ -2,7 +2,7 @@
 
 Rows follow the paper's Table 1 (structure / demos / interventions columns). ``learner`` names a
 builder in :data:`share_rl_algos.baselines.BASELINES`, which also holds each learner's algorithm
-defaults (SHaRe-RL's BC term, Q-filter and initial temperature); a row's ``algo_kwargs`` only state
+defaults (SHaRe-RL's BC term, Q-filter, temperature and discount); a row's ``algo_kwargs`` only state
 what it changes. Rows without a learner are evaluated, not trained (``Human``: the scripted expert
 operator drives every step; ``Random``: uniform random actions).
 """
@@ -116,7 +116,10 @@ class RowConfig:
 #: SHaRe-RL's BC term is Q-filtered (``share_rl_algos.baselines``); the variants below that predate the
 #: Q-filter's adoption switch it off.
 PLAIN_BC = {"bc_q_filter": False}
-#: The SHaRe-RL rows auto-tune the temperature from 0.01 (``share_rl_algos.baselines``); this keeps it there.
+#: The SHaRe-RL learner's temperature and discount before they were chosen (docs/notes.md, "Temperature
+#: and discount"): the temperature auto-tuned from 0.01, gamma 0.99 (the authors' preset).
+AUTO_TEMPERATURE = {"ent_coef": "auto_0.01", "gamma": 0.99}
+#: The temperature kept at its initial 0.01 (the SHaRe-RL learner's default now, with gamma 0.97).
 FIXED_TEMPERATURE = {"ent_coef": 0.01}
 
 _ROWS = (
@@ -162,32 +165,38 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
                           "default)", base="SHaRe-RL"),
 )}
 
-#: SHaRe-RL variants for its missed cycle-time target (the policy inserts but slower than the
-#: scripted expert), each with one setting changed from its ``base``; run by ``benchmarks/cycle_time.py``.
-#: In the paper-profile runs the auto-tuned temperature climbs from 0.01 to ~0.8 (SHaRe-RL) and ~1.2
-#: (no-interventions): the BC term holds the policy's entropy far below the -|A|/2 target, so log(alpha)
-#: only grows. Then alpha * log(pi) and the BC term, both O(1), outweigh Q <= 1 of the sparse reward:
-#: SHaRe-RL's training episodes lengthen from 63-64 to 70-73 steps once alpha passes ~0.5, and the
-#: no-interventions policy collapses to 0 % at the same point. The fixed arm keeps the initial 0.01.
+#: The experiments that chose the SHaRe-RL learner's temperature and discount (run by
+#: ``benchmarks/cycle_time.py``): the row as it was (``SHaRe-RL_auto-temperature``, the one variant
+#: that changes two settings, as the choice did), then one setting at a time. Auto-tuned, the temperature
+#: climbed from 0.01 to ~0.8 (SHaRe-RL) and ~1.2 (no-interventions) in the paper-profile runs: the BC term
+#: holds the policy's entropy far below the -|A|/2 target, so log(alpha) only grows, and once
+#: alpha * log(pi) and the BC term, both O(1), outweigh Q <= 1 of the sparse reward, training episodes
+#: lengthen and fail. With alpha fixed the discount is what prices time: a success t steps away is worth
+#: gamma^t, so gamma 0.97 (HIL-SERL's) makes each step cost ~3 % of Q instead of ~1 %.
 CYCLE_TIME_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
-    RowConfig("SHaRe-RL_fixed-temperature", "SHaRe-RL", algo_kwargs=dict(FIXED_TEMPERATURE),
-              description="SHaRe-RL with the temperature fixed at 0.01 instead of auto-tuned from 0.01",
+    RowConfig("SHaRe-RL_auto-temperature", "SHaRe-RL", algo_kwargs=dict(AUTO_TEMPERATURE),
+              description="SHaRe-RL as trained until its temperature was fixed: auto-tuned from 0.01, gamma 0.99",
               base="SHaRe-RL"),
-    # With alpha fixed, the discount is what prices time: a success t steps away is worth gamma^t, so
-    # gamma 0.97 (HIL-SERL's) makes each step cost ~3 % of Q instead of ~1 %.
+    RowConfig("SHaRe-RL_fixed-temperature", "SHaRe-RL", algo_kwargs={**AUTO_TEMPERATURE, **FIXED_TEMPERATURE},
+              description="SHaRe-RL with the temperature fixed at 0.01 instead of auto-tuned from 0.01 (gamma 0.99)",
+              base="SHaRe-RL_auto-temperature"),
     RowConfig("SHaRe-RL_fixed-temperature_gamma-0.97", "SHaRe-RL",
-              algo_kwargs={**FIXED_TEMPERATURE, "gamma": 0.97},
-              description="fixed-temperature SHaRe-RL with gamma 0.97 instead of 0.99",
+              algo_kwargs={**AUTO_TEMPERATURE, **FIXED_TEMPERATURE, "gamma": 0.97},
+              description="fixed-temperature SHaRe-RL with gamma 0.97 instead of 0.99 (today's SHaRe-RL)",
               base="SHaRe-RL_fixed-temperature"),
 )}
 
-#: Does the auto-tuned temperature cause the no-interventions collapse? Table-1 rows with the
-#: temperature fixed at 0.01; run by ``benchmarks/temperature.py`` (with ``SHaRe-RL_fixed-temperature``).
+#: Does the auto-tuned temperature cause the no-interventions collapse? The row as it was, and the same
+#: with the temperature fixed at 0.01; run by ``benchmarks/temperature.py`` (with ``SHaRe-RL_fixed-temperature``).
 TEMPERATURE_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
-    RowConfig("SHaRe-RL_no-interventions_fixed-temperature", "SHaRe-RL", interventions=False,
-              algo_kwargs=dict(FIXED_TEMPERATURE),
-              description="SHaRe-RL without interventions, temperature fixed at 0.01",
+    RowConfig("SHaRe-RL_no-interventions_auto-temperature", "SHaRe-RL", interventions=False,
+              algo_kwargs=dict(AUTO_TEMPERATURE),
+              description="SHaRe-RL without interventions as trained until its temperature was fixed",
               base="SHaRe-RL_no-interventions"),
+    RowConfig("SHaRe-RL_no-interventions_fixed-temperature", "SHaRe-RL", interventions=False,
+              algo_kwargs={**AUTO_TEMPERATURE, **FIXED_TEMPERATURE},
+              description="SHaRe-RL without interventions, temperature fixed at 0.01 (gamma 0.99)",
+              base="SHaRe-RL_no-interventions_auto-temperature"),
 )}
 
 #: The paper's Table 1 (real robot, 3 h budget): row -> (success %, cycle time s).

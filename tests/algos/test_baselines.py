@@ -33,3 +33,12 @@ def test_only_training_envs_encode_shifted_copies() -> None:
     evaluation = make_env("SHaRe-RL", vision=True, training=False, image_shifts=2, max_episode_steps=2)
     assert train.observation_space[SHIFTED_KEY].shape[0] == 2
     assert SHIFTED_KEY not in evaluation.observation_space.spaces
+
+
+def test_share_rl_keeps_its_temperature_fixed_and_prices_time_with_gamma_097() -> None:
+    env = make_env("SHaRe-RL", vision=False, max_episode_steps=4)
+    model = make_baseline("SHaRe-RL", env, buffer_size=200)
+    assert model.ent_coef_optimizer is None and float(model.ent_coef_tensor) == pytest.approx(0.01)
+    assert model.gamma == 0.97 and model.gradient_steps == 3  # the share-rl preset's UTD, its gamma overridden
+    auto = make_baseline("SHaRe-RL", env, buffer_size=200, ent_coef="auto_0.01", gamma=0.99)
+    assert auto.ent_coef_optimizer is not None and auto.gamma == 0.99

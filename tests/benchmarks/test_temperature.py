@@ -28,10 +28,12 @@ def test_tiny_temperature_end_to_end_trains_the_arm_and_its_base(tmp_path):
     temperature.main(["--profile", "tiny", "--seeds", "0", "--jobs", "1", "--arms", arm, "--run-root", str(runs),
                       "--results-dir", str(out)])
     records = {r["variant"]: r for r in json.loads((out / "temperature.json").read_text())["records"]}
-    assert set(records) == {arm, "SHaRe-RL_no-interventions"}
-    assert records[arm]["changes"] == {"ent_coef": 0.01} and records[arm]["base"] == "SHaRe-RL_no-interventions"
-    assert records["SHaRe-RL_no-interventions"]["changes"] == {}
+    base = "SHaRe-RL_no-interventions_auto-temperature"
+    assert set(records) == {arm, base}
+    assert records[arm]["changes"] == {"ent_coef": 0.01} and records[arm]["base"] == base
+    assert records[base]["changes"] == {"ent_coef": "auto_0.01", "gamma": 0.99}
     for r in records.values():
         assert r["curve"] and 0.0 <= r["peak_success_rate"] <= 1.0 and isinstance(r["training"], list)
     assert RLPD.load(train.run_dir(arm, 0, "tiny", runs) / "model.zip", device="cpu").ent_coef_optimizer is None
+    assert RLPD.load(train.run_dir(base, 0, "tiny", runs) / "model.zip", device="cpu").ent_coef_optimizer is not None
     assert (out / "temperature_tiny.png").stat().st_size > 10_000

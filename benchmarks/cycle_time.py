@@ -5,10 +5,9 @@ The target is a SHaRe-RL cycle time below the scripted expert's (the Human row; 
 start poses (``policy_gain.json``), and its evaluations slowed from 9.4 s at 12k env steps while
 its auto-tuned temperature kept rising (see :data:`share_rl.harness.configs.CYCLE_TIME_VARIANTS`). The
 arms train on the ``paper`` profile (20k env steps, two runs sharing the two cores) and are scored
-by the same final evaluation as the table. ``SHaRe-RL_auto-temperature`` is the row as it was (the
-temperature auto-tuned from 0.01, γ 0.99); each further arm changes one setting of the arm before it. These
-runs chose today's SHaRe-RL row (the last arm's settings); the committed records from before that name the
-auto-tuned arm ``SHaRe-RL``.
+by the same final evaluation as the table. ``SHaRe-RL_auto-temperature`` is the row before its
+temperature was capped (auto-tuned from 0.01 without a bound); each further arm changes one setting of the
+arm before it. The committed records, from before the cap, name that arm ``SHaRe-RL``.
 
     python -m benchmarks.cycle_time [--seeds 0 1] [--jobs 2]   # runs the missing arms, then collects
     python -m benchmarks.cycle_time --collect                  # collect finished runs only

@@ -114,6 +114,23 @@ def time_block(model: BaseAlgorithm, steps: int, batch: int) -> float:
     return (time.perf_counter() - start) / (calls * per_call)
 
 
+def row_learner_probe_ms(threads: int, steps: int = 60, batch: int = 256) -> float:
+    """Milliseconds per gradient step of the SHaRe-RL row's learner (E=2, UTD 3) on ``threads`` torch
+    threads, on random transitions: a gauge of the machine's speed right now, for wall-time results taken
+    on a machine whose speed drifts (``benchmarks/learning_speed.py`` records it next to each run)."""
+    previous = th.get_num_threads()
+    th.set_num_threads(threads)
+    try:
+        env = StaticEnv(*training_spaces())
+        model = cases(env, batch)[("RLPD", 2)]()
+        fill(model, n=1000)
+        model.set_logger(configure(None, [""]))
+        model.train(gradient_steps=int(model.gradient_steps), batch_size=batch)  # warm-up
+        return 1e3 * time_block(model, steps, batch)
+    finally:
+        th.set_num_threads(previous)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=200, help="gradient steps per learner per round")

@@ -562,8 +562,8 @@ def section_cycle_time(results_dir: Path) -> list[str]:
     data = load("cycle_time", results_dir)
     return (["## Cycle time variants", "",
              "SHaRe-RL variants aimed at speed, each its base with the listed settings changed, on the `paper` "
-             "profile; the `SHaRe-RL` arm is the Table-1 run of the time (temperature auto-tuned from 0.01, γ 0.99, "
-             "now `SHaRe-RL_auto-temperature`). Expert's time: the scripted expert (the Human "
+             "profile; the `SHaRe-RL` arm is the Table-1 run of the time (temperature auto-tuned from 0.01 without "
+             "a bound, now `SHaRe-RL_auto-temperature`). Expert's time: the scripted expert (the Human "
              "row) from the same start poses.", "", source("cycle_time", data), ""]
             + md_table(("Variant", "Base", "Changes", "Success [%]", "Time [s]", "Expert's time [s]",
                         "Env steps to ≥ 95 %", "Final intervention rate", "Wall time / run [min]"),
@@ -575,7 +575,8 @@ def section_temperature(results_dir: Path) -> list[str]:
     data = load("temperature", results_dir)
     return (["## Temperature", "",
              "Table-1 rows with RLPD's temperature fixed at 0.01 beside the table's auto-tuned runs of the time "
-             "(`SHaRe-RL`, `SHaRe-RL_no-interventions`: γ 0.99, now the `_auto-temperature` variants) "
+             "(`SHaRe-RL`, `SHaRe-RL_no-interventions`: no bound on the temperature, now the `_auto-temperature` "
+             "variants) "
              "(`paper` profile). Best eval: the best periodic evaluation per seed; final alpha: the last "
              "logged temperature per seed.", "", source("temperature", data), ""]
             + md_table(("Variant", "Base", "Changes", "Success [%]", "Best eval [%]", "Time [s]", "Final alpha",

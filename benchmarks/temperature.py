@@ -6,10 +6,10 @@ only grows: to ~0.8 in SHaRe-RL and ~1.2 without interventions. Once alpha * log
 (both O(1)) outweigh the sparse reward's Q (<= 1), the critic stops steering: SHaRe-RL's episodes
 lengthen, and the no-interventions policy, which reached 90 / 70 % at 6k steps, collapses to 0 %.
 Each arm is the row as it was then (its ``base``: ``SHaRe-RL_auto-temperature``,
-``SHaRe-RL_no-interventions_auto-temperature``; γ 0.99) with alpha fixed at 0.01
-(:data:`share_rl.harness.configs.FIXED_TEMPERATURE`), on the ``paper`` profile. The Table-1 rows have
-trained with the fixed temperature (and γ 0.97) since; the committed records from before that name the
-auto-tuned runs by the rows' names (``SHaRe-RL``, ``SHaRe-RL_no-interventions``).
+``SHaRe-RL_no-interventions_auto-temperature``, the temperature learned without a bound) with alpha fixed
+at 0.01 (:data:`share_rl.harness.configs.FIXED_TEMPERATURE`), on the ``paper`` profile. The Table-1 rows
+have learned a capped temperature since; the committed records from before that name the unbounded
+runs by the rows' names (``SHaRe-RL``, ``SHaRe-RL_no-interventions``).
 
     python -m benchmarks.temperature [--seeds 0 1] [--jobs 2]   # runs the missing arms, then collects
     python -m benchmarks.temperature --collect                  # collect finished runs only

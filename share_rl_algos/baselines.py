@@ -32,12 +32,12 @@ BASELINES = {
     "HIL-SERL": dict(env="6DoF", algo="rlpd", demos=True, interventions=True, reward="sparse",
                      kwargs={"preset": "hil-serl"}),
     # SHaRe-RL: the authors' RLPD preset with a BC term, Q-filtered (100 +- 0 % against 55 +- 25 % for the
-    # plain BC term at equal wall time, benchmarks/results/share_rl_variants.json), the temperature fixed
-    # at 0.01 and gamma 0.97 (HIL-SERL's). Auto-tuned, the temperature only grows (the BC term holds the
-    # entropy below its target) and the training policy collapses once it passes ~0.5; docs/notes.md
-    # ("Temperature and discount") gives the runs the choice rests on.
+    # plain BC term at equal wall time, benchmarks/results/share_rl_variants.json), the temperature
+    # auto-tuned from 0.01 and capped at 0.2. Uncapped it only grows (the BC term holds the entropy below
+    # its target) and the training policy fails once it passes 0.4-0.6; docs/notes.md ("Temperature and
+    # discount") gives the runs the choice rests on.
     "SHaRe-RL": dict(env="AMP", algo="rlpd", demos=True, interventions=True, reward="sparse",
-                     kwargs={"bc_coef": 1.0, "bc_q_filter": True, "ent_coef": 0.01, "gamma": 0.97}),
+                     kwargs={"bc_coef": 1.0, "bc_q_filter": True, "ent_coef": "auto_0.01", "ent_coef_max": 0.2}),
     "SHaRe-BC": dict(env="AMP", algo="bc", demos=True, interventions=True, reward="sparse", kwargs={}),
 }
 

@@ -116,11 +116,11 @@ class RowConfig:
 #: SHaRe-RL's BC term is Q-filtered (``share_rl_algos.baselines``); the variants below that predate the
 #: Q-filter's adoption switch it off.
 PLAIN_BC = {"bc_q_filter": False}
-#: The SHaRe-RL learner's temperature and discount before they were chosen (docs/notes.md, "Temperature
-#: and discount"): the temperature auto-tuned from 0.01, gamma 0.99 (the authors' preset).
-AUTO_TEMPERATURE = {"ent_coef": "auto_0.01", "gamma": 0.99}
-#: The temperature kept at its initial 0.01 (the SHaRe-RL learner's default now, with gamma 0.97).
-FIXED_TEMPERATURE = {"ent_coef": 0.01}
+#: The SHaRe-RL learner's temperature before it was capped (docs/notes.md, "Temperature and discount"):
+#: auto-tuned from 0.01 without a bound.
+AUTO_TEMPERATURE = {"ent_coef_max": None}
+#: The temperature kept at its initial 0.01 instead of learned.
+FIXED_TEMPERATURE = {"ent_coef": 0.01, "ent_coef_max": None}
 
 _ROWS = (
     RowConfig("SAC_dense", "SAC_dense", demos=0, interventions=False,
@@ -165,37 +165,37 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
                           "default)", base="SHaRe-RL"),
 )}
 
-#: The experiments that chose the SHaRe-RL learner's temperature and discount (run by
-#: ``benchmarks/cycle_time.py``): the row as it was (``SHaRe-RL_auto-temperature``, the one variant
-#: that changes two settings, as the choice did), then one setting at a time. Auto-tuned, the temperature
-#: climbed from 0.01 to ~0.8 (SHaRe-RL) and ~1.2 (no-interventions) in the paper-profile runs: the BC term
-#: holds the policy's entropy far below the -|A|/2 target, so log(alpha) only grows, and once
-#: alpha * log(pi) and the BC term, both O(1), outweigh Q <= 1 of the sparse reward, training episodes
-#: lengthen and fail. With alpha fixed the discount is what prices time: a success t steps away is worth
-#: gamma^t, so gamma 0.97 (HIL-SERL's) makes each step cost ~3 % of Q instead of ~1 %.
+#: The experiments behind the SHaRe-RL learner's temperature and discount (run by
+#: ``benchmarks/cycle_time.py``): the row before its temperature was capped (``SHaRe-RL_auto-temperature``),
+#: then one setting at a time. Auto-tuned, the temperature climbed from 0.01 to ~0.8 (SHaRe-RL) and ~1.2
+#: (no-interventions) in the paper-profile runs: the BC term holds the policy's entropy far below the
+#: -|A|/2 target, so log(alpha) only grows, and once alpha * log(pi) and the BC term, both O(1), outweigh
+#: Q <= 1 of the sparse reward, training episodes lengthen and fail. With alpha fixed the discount is
+#: what prices time: a success t steps away is worth gamma^t, so gamma 0.97 (HIL-SERL's) makes each step
+#: cost ~3 % of Q instead of ~1 %.
 CYCLE_TIME_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_auto-temperature", "SHaRe-RL", algo_kwargs=dict(AUTO_TEMPERATURE),
-              description="SHaRe-RL as trained until its temperature was fixed: auto-tuned from 0.01, gamma 0.99",
+              description="SHaRe-RL as trained until its temperature was capped: auto-tuned from 0.01, no bound",
               base="SHaRe-RL"),
-    RowConfig("SHaRe-RL_fixed-temperature", "SHaRe-RL", algo_kwargs={**AUTO_TEMPERATURE, **FIXED_TEMPERATURE},
-              description="SHaRe-RL with the temperature fixed at 0.01 instead of auto-tuned from 0.01 (gamma 0.99)",
+    RowConfig("SHaRe-RL_fixed-temperature", "SHaRe-RL", algo_kwargs=dict(FIXED_TEMPERATURE),
+              description="SHaRe-RL with the temperature fixed at 0.01 instead of auto-tuned from 0.01",
               base="SHaRe-RL_auto-temperature"),
-    RowConfig("SHaRe-RL_fixed-temperature_gamma-0.97", "SHaRe-RL",
-              algo_kwargs={**AUTO_TEMPERATURE, **FIXED_TEMPERATURE, "gamma": 0.97},
-              description="fixed-temperature SHaRe-RL with gamma 0.97 instead of 0.99 (today's SHaRe-RL)",
+    RowConfig("SHaRe-RL_fixed-temperature_gamma-0.97", "SHaRe-RL", algo_kwargs={**FIXED_TEMPERATURE, "gamma": 0.97},
+              description="fixed-temperature SHaRe-RL with gamma 0.97 instead of 0.99",
               base="SHaRe-RL_fixed-temperature"),
 )}
 
-#: Does the auto-tuned temperature cause the no-interventions collapse? The row as it was, and the same
-#: with the temperature fixed at 0.01; run by ``benchmarks/temperature.py`` (with ``SHaRe-RL_fixed-temperature``).
+#: Does the auto-tuned temperature cause the no-interventions collapse? The row before its temperature was
+#: capped, and the same with the temperature fixed at 0.01; run by ``benchmarks/temperature.py`` (with
+#: ``SHaRe-RL_fixed-temperature``).
 TEMPERATURE_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_no-interventions_auto-temperature", "SHaRe-RL", interventions=False,
               algo_kwargs=dict(AUTO_TEMPERATURE),
-              description="SHaRe-RL without interventions as trained until its temperature was fixed",
+              description="SHaRe-RL without interventions as trained until its temperature was capped",
               base="SHaRe-RL_no-interventions"),
     RowConfig("SHaRe-RL_no-interventions_fixed-temperature", "SHaRe-RL", interventions=False,
-              algo_kwargs={**AUTO_TEMPERATURE, **FIXED_TEMPERATURE},
-              description="SHaRe-RL without interventions, temperature fixed at 0.01 (gamma 0.99)",
+              algo_kwargs=dict(FIXED_TEMPERATURE),
+              description="SHaRe-RL without interventions, temperature fixed at 0.01",
               base="SHaRe-RL_no-interventions_auto-temperature"),
 )}
 

@@ -7,6 +7,8 @@ sb3-contrib's TQC), so ``learn``, ``predict``, callbacks, logging, ``save``/``lo
 
 from __future__ import annotations
 
+import math
+
 from collections import defaultdict
 from typing import Any, ClassVar, TypeVar
 
@@ -67,6 +69,9 @@ class RLPD(InterventionMixin, SAC):
         with it, values > 1 are rejected.
     :param ent_coef: the temperature alpha: a float to fix it, ``"auto"`` to learn it, ``"auto_0.1"`` to learn
         it from 0.1. None = the preset's value.
+    :param ent_coef_max: the most a learned temperature may grow to (None = no cap): ``log(alpha)`` is
+        clipped after each temperature step. Under a BC term the policy's entropy stays below the target,
+        so an uncapped alpha only grows (docs/notes.md, "Temperature and discount").
     :param target_update_interval: Polyak-update the target critics every ``target_update_interval``
         gradient steps, counted over the whole run (``_n_updates``); 1 = every step, as RLPD does.
     :param target_entropy: target entropy of the learned temperature: ``"auto"`` = -|A|/2 (RLPD, the
@@ -160,6 +165,7 @@ class RLPD(InterventionMixin, SAC):
         actor_update: str = "last",
         bc_coef: float = 0.0,
         bc_q_filter: bool = False,
+        ent_coef_max: float | None = None,
     ) -> None:
         if isinstance(policy, type) and not issubclass(policy, RLPDPolicy):
             raise TypeError(f"RLPD needs an RLPDPolicy (its critic is an ensemble), got {policy.__name__}; pass "
@@ -175,6 +181,8 @@ class RLPD(InterventionMixin, SAC):
         self.actor_update = actor_update
         self.bc_coef = float(bc_coef)
         self.bc_q_filter = bool(bc_q_filter)
+        self.ent_coef_max = None if ent_coef_max is None else float(ent_coef_max)
+        self._check_ent_coef_max(values["ent_coef"])
         self._check_rlpd_arguments(replay_buffer_class, n_steps, target_update_interval)
         policy_kwargs = dict(policy_kwargs or {})
         if policy_kwargs.setdefault("n_critics", self.n_critics) != self.n_critics:
@@ -191,6 +199,19 @@ class RLPD(InterventionMixin, SAC):
             stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, policy_kwargs=policy_kwargs,
             verbose=verbose, seed=seed, device=device, _init_setup_model=_init_setup_model,
         )
+
+    def _check_ent_coef_max(self, ent_coef: str | float) -> None:
+        if self.ent_coef_max is None:
+            return
+        if not (np.isfinite(self.ent_coef_max) and self.ent_coef_max > 0):
+            raise ValueError(f"ent_coef_max must be a temperature > 0 (or None: no cap), got {self.ent_coef_max}")
+        if not (isinstance(ent_coef, str) and ent_coef.startswith("auto")):
+            raise ValueError(f"ent_coef_max caps a learned temperature, but ent_coef={ent_coef!r} is fixed: pass "
+                             "ent_coef='auto' or 'auto_<initial>', or drop ent_coef_max")
+        initial = float(ent_coef.split("_")[1]) if "_" in ent_coef else 1.0  # SB3's "auto" starts at 1.0
+        if initial > self.ent_coef_max:
+            raise ValueError(f"the initial temperature {initial} is above ent_coef_max={self.ent_coef_max}; start "
+                             f"at or below the cap (ent_coef='auto_{self.ent_coef_max}')")
 
     def _check_rlpd_arguments(self, replay_buffer_class: type[ReplayBuffer] | None, n_steps: int,
                               target_update_interval: int) -> None:
@@ -255,6 +276,9 @@ class RLPD(InterventionMixin, SAC):
         self.ent_coef_optimizer.zero_grad()
         loss.backward()
         self.ent_coef_optimizer.step()
+        if self.ent_coef_max is not None:
+            with th.no_grad():
+                self.log_ent_coef.clamp_(max=math.log(self.ent_coef_max))
         return ent_coef, loss.detach()
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:

@@ -35,10 +35,11 @@ def test_only_training_envs_encode_shifted_copies() -> None:
     assert SHIFTED_KEY not in evaluation.observation_space.spaces
 
 
-def test_share_rl_keeps_its_temperature_fixed_and_prices_time_with_gamma_097() -> None:
+def test_share_rl_learns_its_temperature_under_a_cap() -> None:
     env = make_env("SHaRe-RL", vision=False, max_episode_steps=4)
     model = make_baseline("SHaRe-RL", env, buffer_size=200)
-    assert model.ent_coef_optimizer is None and float(model.ent_coef_tensor) == pytest.approx(0.01)
-    assert model.gamma == 0.97 and model.gradient_steps == 3  # the share-rl preset's UTD, its gamma overridden
-    auto = make_baseline("SHaRe-RL", env, buffer_size=200, ent_coef="auto_0.01", gamma=0.99)
-    assert auto.ent_coef_optimizer is not None and auto.gamma == 0.99
+    assert model.ent_coef_optimizer is not None and model.ent_coef_max == 0.2
+    assert float(model.log_ent_coef.exp()) == pytest.approx(0.01)
+    assert model.gamma == 0.99 and model.gradient_steps == 3  # the share-rl preset's
+    fixed = make_baseline("SHaRe-RL", env, buffer_size=200, ent_coef=0.01, ent_coef_max=None)
+    assert fixed.ent_coef_optimizer is None and fixed.ent_coef_max is None

@@ -22,7 +22,7 @@ from share_rl_algos.common.ensemble import EnsembleCritic, VectorizedLayerNorm, 
 from share_rl_algos.rlpd.presets import PRESET_KEYS, PRESETS
 
 RLPD_OWN = ["preset", "n_critics", "critic_subset", "actor_q_reduction", "entropy_backup", "actor_update", "bc_coef",
-            "bc_q_filter"]
+            "bc_q_filter", "ent_coef_max"]
 
 
 def test_vectorized_ensemble_equals_a_looped_reference() -> None:
@@ -227,6 +227,29 @@ def test_the_preset_fills_only_the_arguments_left_at_none() -> None:
     assert m.critic.n_critics == 4 and m.preset == "rlpd"
     m = RLPD("MlpPolicy", env, buffer_size=100, ent_coef=0.05, tau=1.0)
     assert m.ent_coef_optimizer is None and float(m.ent_coef_tensor) == pytest.approx(0.05) and m.tau == 1.0
+
+
+def test_a_capped_temperature_grows_to_the_cap_and_stays_there(tmp_path) -> None:
+    env = gym.make("Pendulum-v1")
+    # a target entropy no policy reaches: an uncapped alpha would only grow (as under the BC term)
+    model = RLPD("MlpPolicy", env, buffer_size=200, learning_starts=10, batch_size=16, gradient_steps=1,
+                 ent_coef="auto_0.01", target_entropy=50.0, ent_coef_max=0.02, learning_rate=0.5, seed=0)
+    model.learn(60)
+    alpha = float(th.exp(model.log_ent_coef.detach()))
+    assert alpha == pytest.approx(0.02, rel=1e-5)  # reached the cap (lr 0.5 takes it there in a few steps)
+    model.save(tmp_path / "m.zip")
+    assert RLPD.load(tmp_path / "m.zip", device="cpu").ent_coef_max == 0.02
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"ent_coef": 0.01, "ent_coef_max": 0.1}, "caps a learned temperature"),
+    ({"ent_coef": "auto_0.5", "ent_coef_max": 0.1}, "initial temperature 0.5 is above"),
+    ({"ent_coef": "auto", "ent_coef_max": 0.1}, "initial temperature 1.0 is above"),
+    ({"ent_coef": "auto_0.01", "ent_coef_max": 0.0}, "must be a temperature > 0"),
+])
+def test_bad_temperature_caps_are_named(kwargs, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        RLPD("MlpPolicy", gym.make("Pendulum-v1"), buffer_size=100, **kwargs)
 
 
 def test_tensorboard_runs_are_named_rlpd_n(tmp_path) -> None:

@@ -22,7 +22,7 @@ def test_tiny_cycle_time_end_to_end(tmp_path):
         for key, value in r["changes"].items():
             assert getattr(model, key) == value  # the arm's setting reached the algorithm
     changes = {r["variant"]: r["changes"] for r in records}
-    assert changes == {"SHaRe-RL_auto-temperature": {"ent_coef": "auto_0.01", "gamma": 0.99},
+    assert changes == {"SHaRe-RL_auto-temperature": {"ent_coef_max": None},
                        "SHaRe-RL_fixed-temperature": {"ent_coef": 0.01},
                        "SHaRe-RL_fixed-temperature_gamma-0.97": {"gamma": 0.97}}
     bases = {r["variant"]: r["base"] for r in records}
@@ -32,5 +32,5 @@ def test_tiny_cycle_time_end_to_end(tmp_path):
         fixed = RLPD.load(train.run_dir(arm, 0, "tiny", runs) / "model.zip", device="cpu")
         assert fixed.ent_coef_optimizer is None, arm  # not tuned (the gamma arm inherits its base's alpha)
     auto = RLPD.load(train.run_dir("SHaRe-RL_auto-temperature", 0, "tiny", runs) / "model.zip", device="cpu")
-    assert auto.ent_coef_optimizer is not None and auto.gamma == 0.99
+    assert auto.ent_coef_optimizer is not None and auto.ent_coef_max is None and auto.gamma == 0.99
     assert (out / "cycle_time_tiny.png").stat().st_size > 10_000

@@ -27,3 +27,13 @@ def test_plot_draws_the_new_curve_beside_the_previous_one(tmp_path):
     new = _record(0, 1000, before=learning_speed.previous_measurement(_record(0, 1500)))
     path = learning_speed.plot([new, _record(1, None)], {}, tmp_path / "speed.png")
     assert path.stat().st_size > 10_000
+
+
+def test_the_machine_probe_times_a_gradient_step_of_the_row_s_learner_and_restores_the_threads():
+    import torch as th
+
+    from benchmarks.learner_throughput import row_learner_probe_ms
+
+    threads = th.get_num_threads()
+    ms = row_learner_probe_ms(threads=1, steps=3, batch=16)
+    assert 0.0 < ms < 60_000.0 and th.get_num_threads() == threads

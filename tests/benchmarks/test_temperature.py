@@ -31,7 +31,7 @@ def test_tiny_temperature_end_to_end_trains_the_arm_and_its_base(tmp_path):
     base = "SHaRe-RL_no-interventions_auto-temperature"
     assert set(records) == {arm, base}
     assert records[arm]["changes"] == {"ent_coef": 0.01} and records[arm]["base"] == base
-    assert records[base]["changes"] == {"ent_coef": "auto_0.01", "gamma": 0.99}
+    assert records[base]["changes"] == {"ent_coef_max": None}
     for r in records.values():
         assert r["curve"] and 0.0 <= r["peak_success_rate"] <= 1.0 and isinstance(r["training"], list)
     assert RLPD.load(train.run_dir(arm, 0, "tiny", runs) / "model.zip", device="cpu").ent_coef_optimizer is None

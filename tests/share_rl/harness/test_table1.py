@@ -35,7 +35,7 @@ def test_row_columns_match_the_paper(row):
     assert cfg.vision == (row != "SHaRe-RL_no-vision")
 
 
-def test_every_share_rl_learner_row_trains_with_the_chosen_temperature_and_discount():
+def test_every_share_rl_learner_row_trains_with_the_capped_temperature():
     from share_rl.harness.configs import algorithm_settings
 
     learner_rows = [cfg for cfg in ROWS.values() if cfg.learner == "SHaRe-RL"]
@@ -43,7 +43,8 @@ def test_every_share_rl_learner_row_trains_with_the_chosen_temperature_and_disco
                                                  "SHaRe-RL_no-vision"}
     for cfg in learner_rows:
         chosen = algorithm_settings(cfg)
-        assert (chosen["ent_coef"], chosen["gamma"]) == (0.01, 0.97), cfg.row
+        assert (chosen["ent_coef"], chosen["ent_coef_max"]) == ("auto_0.01", 0.2), cfg.row
+        assert "gamma" not in chosen, cfg.row  # the share-rl preset's 0.99
 
 
 def test_unknown_row_and_bad_profile_are_named():
@@ -81,12 +82,9 @@ def test_variants_stay_out_of_the_table_and_change_one_setting_of_their_base():
     names = [n for table in tables for n in table]
     assert len(set(names)) == len(names) and not set(names) & set(ROWS)
     assert all(cfg.base is None for cfg in ROWS.values())
-    # the row as it was before its temperature and discount were chosen: both settings at once, as the choice
-    before_choice = {"SHaRe-RL_auto-temperature", "SHaRe-RL_no-interventions_auto-temperature"}
     for name in names:
-        expected = 2 if name in before_choice else 1
-        assert len(changes_from_base(get_row(name))) == expected, (name, changes_from_base(get_row(name)))
-    assert changes_from_base(get_row("SHaRe-RL_auto-temperature")) == {"ent_coef": "auto_0.01", "gamma": 0.99}
+        assert len(changes_from_base(get_row(name))) == 1, (name, changes_from_base(get_row(name)))
+    assert changes_from_base(get_row("SHaRe-RL_auto-temperature")) == {"ent_coef_max": None}
     assert changes_from_base(get_row("SHaRe-RL_fixed-temperature_gamma-0.97")) == {"gamma": 0.97}
     assert changes_from_base(get_row("SHaRe-RL_no-interventions_fixed-temperature")) == {"ent_coef": 0.01}
     assert changes_from_base(get_row("SHaRe-RL_no-shift-aug")) == {"image_shifts": 0}

@@ -10,8 +10,8 @@ puts the success curves next to the committed Table-1 SHaRe-RL runs (``table1.js
 profile) of the same seeds: success per env step before and now; ``--before-run-root`` adds the
 finished paper-profile runs of the row under another run root; without it, a seed's stored record
 (the previous measurement) is the comparison. Each record keeps that curve in ``before``, with its env
-id and commits, so the figure is redrawn from the JSON alone; ``algorithm`` holds the row's temperature
-(``ent_coef``) and ``gamma``. ``probe_ms_per_grad_step``: one gradient step of the row's learner on random
+id and commits, so the figure is redrawn from the JSON alone; ``algorithm`` holds the hyper-parameters
+the model trained with, presets resolved (``ent_coef``, ``ent_coef_max``, ``gamma``, ...). ``probe_ms_per_grad_step``: one gradient step of the row's learner on random
 data, timed just before the seed trains (``learner_throughput.row_learner_probe_ms``), because this
 machine's speed drifts by 1.5x and more between runs. Target:
 ``wall_s_to_95`` <= 600 s. The file is written after each seed; other seeds' stored records stay.
@@ -29,7 +29,6 @@ import time
 from pathlib import Path
 
 from benchmarks.learner_throughput import row_learner_probe_ms
-from share_rl.harness.configs import algorithm_settings, get_row
 from share_rl.harness.train import clear_run, run, run_dir
 from share_rl.results import RESULTS_DIR, stored_records, write_results
 
@@ -53,7 +52,7 @@ def measure(seed: int, threads: int, root: Path = RUN_ROOT) -> dict:
         "env_steps": result["env_steps"], "wall_time_s": result["wall_time_s"], "process_wall_s": total,
         "final_success_rate": result["success_rate"], "meets_target": wall is not None and wall <= TARGET_S,
         "train_git_revs": result["train_git_revs"], "probe_ms_per_grad_step": probe_ms,
-        "algorithm": {k: algorithm_settings(get_row(ROW)).get(k) for k in ("ent_coef", "gamma")},
+        "algorithm": result.get("algorithm"),
         "curve": [{k: h[k] for k in ("env_steps", "success_rate", "wall_time_s", "intervention_rate")}
                   for h in result["curve"]],
     }

@@ -471,20 +471,36 @@ def section_learning_speed(results_dir: Path) -> list[str]:
     data = load("learning_speed", results_dir)
     target = data.get("target_wall_s_to_95")
     lines = ["## Learning speed", "",
-             "SHaRe-RL with the Table-1 row's settings until the first evaluation (10 rollouts) at ≥ 95 %, one "
+             "SHaRe-RL with the Table-1 row's settings of the record's commit until the first evaluation (10 "
+             "rollouts) at ≥ 95 %, one "
              "run alone on the machine per seed (`speed` profile: evaluated every 500 env steps, at most 20k). "
              "Wall time: the harness's run clock (training and evaluations), from the first env step"
              + (f"; target ≤ {target:.0f} s." if target else "."), "", source("learning_speed", data), ""]
-    lines += md_table(("Seed", "Env", "Threads", "Env steps to 95 %", "Wall to 95 % [s]", "s per 1000 steps",
-                       "Final success [%]", "Earlier run: steps to 95 %", "Target met"),
-                      [[r["seed"], r.get("env_id"), r["threads"], r.get("env_steps_to_95") or "not reached",
+    lines += md_table(("Seed", "Env", "Temperature", "Threads", "Env steps to 95 %", "Wall to 95 % [s]",
+                       "s per 1000 steps", "Probe [ms / gradient step]", "Final success [%]",
+                       "Earlier run: steps to 95 %", "Target met"),
+                      [[r["seed"], r.get("env_id"), temperature_text(r.get("algorithm")), r["threads"],
+                        r.get("env_steps_to_95") or "not reached",
                         num(r.get("wall_s_to_95"), 0), num(r.get("wall_s_per_1000_steps"), 0),
-                        percent(r.get("final_success_rate")),
+                        num(r.get("probe_ms_per_grad_step"), 1), percent(r.get("final_success_rate")),
                         ((r.get("before") or {}).get("steps_to_95") or "not reached") if r.get("before") else "-",
                         mark(r.get("meets_target"))] for r in by_seed(data["records"])])
-    lines += ["Earlier run: the finished paper-profile run of the same seed named in the record's `before` "
-              "(its env id and commits there; evaluated every 2000 env steps).", ""]
+    kinds = sorted({(r.get("before") or {}).get("kind", "earlier paper-profile run")
+                    for r in data["records"] if r.get("before")})
+    lines += ["Earlier run: the record's `before` (" + "; ".join(kinds or ["none"]) + "), the same seed, its env "
+              "id and commits there. A paper-profile run is evaluated every 2000 env steps, a learning-speed run "
+              "every 500. Probe: one gradient step of the row's learner on random data, timed just before the seed "
+              "trained, a gauge of the machine's speed at the time. Temperature: not recorded before the "
+              "records' `algorithm`.", ""]
     return lines + figure(results_dir, "learning_speed.png", "SHaRe-RL success per env step, now and before")
+
+
+def temperature_text(algorithm: dict | None) -> str:
+    """A record's temperature setting: ``auto_0.01 ≤ 0.2`` (learned, capped), ``0.01`` (fixed), ``-`` (not recorded)."""
+    if not algorithm or "ent_coef" not in algorithm:
+        return "-"
+    cap = algorithm.get("ent_coef_max")
+    return f"`{algorithm['ent_coef']}`" + ("" if cap is None else f" ≤ {cap:g}")
 
 
 def section_encoder_probe(results_dir: Path) -> list[str]:
@@ -589,7 +605,9 @@ def section_variants(results_dir: Path) -> list[str]:
     data = load("share_rl_variants", results_dir)
     lines = ["## SHaRe-RL variants", "",
              "SHaRe-RL variants on the `equal-wall` profile (15 min of wall time per run, two runs sharing "
-             "two cores) and, where run, the `paper` profile; scored by the Table-1 final evaluation.", "",
+             "two cores) and, where run, the `paper` profile; scored by the Table-1 final evaluation."
+             + (" Runs recorded without `algorithm` predate the temperature cap: their temperature was learned "
+                "without a bound." if any(not r.get("algorithm") for r in data["records"]) else ""), "",
              source("share_rl_variants", data), ""]
     for profile in profiles_of(data["records"], ("equal-wall", "paper")):
         records = [r for r in data["records"] if r["profile"] == profile]

@@ -45,7 +45,7 @@ def record(result: dict) -> dict:
     algo = settings(cfg)
     return {"variant": result["row"], "preset": algo.get("preset", DEFAULT_PRESET),
             "image_shifts": result.get("config", {}).get("image_shifts", 0), "encoder": result.get("encoder"),
-            "bc_q_filter": bool(algo.get("bc_q_filter", False)),
+            "bc_q_filter": bool(algo.get("bc_q_filter", False)), "algorithm": result.get("algorithm"),
             **{k: result.get(k) for k in FIELDS}}
 
 

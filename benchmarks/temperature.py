@@ -93,7 +93,7 @@ def summary(records: list[dict]) -> str:
                 continue
             succ = [100 * r["success_rate"] for r in rs]
             changes = ", ".join(f"{k} {v}" for k, v in rs[0]["changes"].items())
-            what = f"{base} with {changes}" if changes else "- (the Table-1 row)"
+            what = f"{rs[0]['base']} with {changes}" if changes else "- (the Table-1 row)"
             seeds = ", ".join(f"{s:.0f}" for s in succ)
             peaks = ", ".join("-" if r["peak_success_rate"] is None else f"{100 * r['peak_success_rate']:.0f}"
                               for r in rs)

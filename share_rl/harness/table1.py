@@ -34,7 +34,7 @@ DEFAULT_SEEDS = (0, 1)
 #: Fields of a run's result.json that go into table1.json (the bulky occupancy and trace stay in runs/).
 RECORD_FIELDS = ("row", "seed", "profile", "env_id", "encoder", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
                  "wall_time_s", "final_intervention_rate", "steps_to_95", "wall_time_to_95_s", "peak_rss_mb",
-                 "episodes", "threads", "jobs", "train_git_revs", "curve")
+                 "episodes", "threads", "jobs", "train_git_revs", "algorithm", "curve")
 
 
 # ---------------------------------------------------------------------------- running
@@ -107,10 +107,13 @@ def arms_parser(doc: str, arms: list[str], profile: str) -> argparse.ArgumentPar
 def merge_arm_records(name: str, parser: argparse.ArgumentParser, args: argparse.Namespace,
                       records: list[dict]) -> list[dict]:
     """Merge an :func:`arms_parser` experiment's collected ``records`` into ``<results-dir>/<name>.json``,
-    replacing its stored records of ``args.profile``; returns all stored records after the merge."""
+    replacing the stored records of the same variant, seed and profile (the runs these supersede; others,
+    such as an arm's records under the name it had then, stay); returns all stored records after the merge."""
     if not records:
         parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
-    return merge_results(name, records, lambda r: r.get("profile") == args.profile, args.results_dir)
+    runs = {(r["variant"], r["seed"], r["profile"]) for r in records}
+    return merge_results(name, records, lambda r: (r.get("variant"), r.get("seed"), r.get("profile")) in runs,
+                         args.results_dir)
 
 
 def arm_records(records: list[dict], variant: str) -> list[dict]:

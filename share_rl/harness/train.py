@@ -36,6 +36,7 @@ from pathlib import Path
 
 import share_rl_envs  # noqa: F401  (headless GL first)
 import gymnasium as gym
+import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 
@@ -125,12 +126,30 @@ def _flush_log(model: BaseAlgorithm) -> None:
 
 
 def run_inputs(cfg: RowConfig) -> dict:
-    """What a row's model sees that its defaults could change under a run: the env id, and with vision the
-    frozen encoder's weights and the image shifts (kept in the checkpoint, checked on ``--resume``)."""
-    inputs = {"env_id": env_id(cfg.learner, "handd")}
+    """What a row's model sees that its defaults could change under a run: the env id, the algorithm settings
+    the row asks for (its learner's defaults and ``algo_kwargs``), and with vision the frozen encoder's
+    weights and the image shifts (kept in the checkpoint, checked on ``--resume``)."""
+    inputs = {"env_id": env_id(cfg.learner, "handd"), "algorithm": algorithm_settings(cfg)}
     if cfg.vision:
         inputs.update(encoder=DEFAULT_WEIGHTS[-1], image_shifts=cfg.image_shifts)
     return inputs
+
+
+#: The model attributes a run record keeps as ``algorithm`` (those the algorithm has).
+RECORDED_SETTINGS = ("preset", "gamma", "tau", "batch_size", "gradient_steps", "ent_coef", "ent_coef_max",
+                     "target_entropy", "n_critics", "critic_subset", "bc_coef", "bc_q_filter", "n_steps")
+
+
+def learner_settings(model: BaseAlgorithm) -> dict:
+    """The hyper-parameters ``model`` trained with, presets resolved (what a row's ``algo_kwargs`` leave out)."""
+    settings = {}
+    for key in RECORDED_SETTINGS:
+        value = getattr(model, key, None)
+        if isinstance(value, (np.integer, np.floating, np.bool_)):
+            value = value.item()
+        if isinstance(value, (str, int, float, bool)) or value is None and hasattr(model, key):
+            settings[key] = value
+    return settings
 
 
 def _check_resumable(cfg: RowConfig, folder: Path, inputs: dict, restart_hint: str) -> None:
@@ -141,7 +160,8 @@ def _check_resumable(cfg: RowConfig, folder: Path, inputs: dict, restart_hint: s
         return  # resume() names what is wrong with the checkpoint
     if stored is None:  # saved before inputs were recorded: the encoder and image shifts of that time
         stored = {"encoder": LEGACY_ENCODER, "image_shifts": 0} if cfg.vision else {}
-        inputs = {k: v for k, v in inputs.items() if k in stored}
+    # an input the checkpoint predates (e.g. "algorithm") is not checked: what it trained with is unknown
+    inputs = {k: v for k, v in inputs.items() if k in stored}
     changed = {k: (stored.get(k), v) for k, v in inputs.items() if stored.get(k) != v}
     if changed:
         what = "; ".join(f"{k}: trained with {a!r}, now {b!r}" for k, (a, b) in changed.items())
@@ -219,7 +239,7 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     save_checkpoint(model, folder, {**extra_state(), "wall_time_s": wall})
 
     return {"env_steps": int(model.num_timesteps), "wall_time_s": wall, "curve": history, "train_git_revs": git_revs,
-            "inputs": inputs,
+            "inputs": inputs, "algorithm": learner_settings(model),
             "gradient_steps": int(getattr(model, "_n_updates", 0)),
             "occupancy": occupancy, "peak_rss_mb": peak_rss_mb(),
             "final_intervention_rate": history[-1]["intervention_rate"] if history else None,

@@ -181,8 +181,7 @@ class RLPD(InterventionMixin, SAC):
         self.actor_update = actor_update
         self.bc_coef = float(bc_coef)
         self.bc_q_filter = bool(bc_q_filter)
-        self.ent_coef_max = None if ent_coef_max is None else float(ent_coef_max)
-        self._check_ent_coef_max(values["ent_coef"])
+        self.ent_coef_max = ent_coef_max
         self._check_rlpd_arguments(replay_buffer_class, n_steps, target_update_interval)
         policy_kwargs = dict(policy_kwargs or {})
         if policy_kwargs.setdefault("n_critics", self.n_critics) != self.n_critics:
@@ -203,7 +202,8 @@ class RLPD(InterventionMixin, SAC):
     def _check_ent_coef_max(self, ent_coef: str | float) -> None:
         if self.ent_coef_max is None:
             return
-        if not (np.isfinite(self.ent_coef_max) and self.ent_coef_max > 0):
+        if isinstance(self.ent_coef_max, bool) or not isinstance(self.ent_coef_max, (int, float, np.number)) \
+                or not (np.isfinite(self.ent_coef_max) and self.ent_coef_max > 0):
             raise ValueError(f"ent_coef_max must be a temperature > 0 (or None: no cap), got {self.ent_coef_max}")
         if not (isinstance(ent_coef, str) and ent_coef.startswith("auto")):
             raise ValueError(f"ent_coef_max caps a learned temperature, but ent_coef={ent_coef!r} is fixed: pass "
@@ -235,6 +235,10 @@ class RLPD(InterventionMixin, SAC):
             raise ValueError(f"target_update_interval must be an int >= 1, got {target_update_interval!r}")
 
     def _setup_model(self) -> None:
+        # here rather than in __init__: load() sets the attributes (and its keyword overrides) and then calls this
+        self._check_ent_coef_max(self.ent_coef)
+        if self.ent_coef_max is not None:
+            self.ent_coef_max = float(self.ent_coef_max)
         if self.target_entropy == "auto":
             # -|A|/2 (RLPD, the authors' code) instead of SAC's -|A|
             self.target_entropy = float(-np.prod(self.action_space.shape) / 2)
@@ -276,13 +280,17 @@ class RLPD(InterventionMixin, SAC):
         self.ent_coef_optimizer.zero_grad()
         loss.backward()
         self.ent_coef_optimizer.step()
-        if self.ent_coef_max is not None:
+        self._clamp_temperature()
+        return ent_coef, loss.detach()
+
+    def _clamp_temperature(self) -> None:
+        if self.ent_coef_max is not None and self.ent_coef_optimizer is not None:
             with th.no_grad():
                 self.log_ent_coef.clamp_(max=math.log(self.ent_coef_max))
-        return ent_coef, loss.detach()
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         self.policy.set_training_mode(True)
+        self._clamp_temperature()  # a model loaded with a lower cap than it trained under
         optimizers = [self.actor.optimizer, self.critic.optimizer]
         if self.ent_coef_optimizer is not None:
             optimizers.append(self.ent_coef_optimizer)

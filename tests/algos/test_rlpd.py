@@ -239,6 +239,21 @@ def test_a_capped_temperature_grows_to_the_cap_and_stays_there(tmp_path) -> None
     assert alpha == pytest.approx(0.02, rel=1e-5)  # reached the cap (lr 0.5 takes it there in a few steps)
     model.save(tmp_path / "m.zip")
     assert RLPD.load(tmp_path / "m.zip", device="cpu").ent_coef_max == 0.02
+    with pytest.raises(ValueError, match="must be a temperature > 0"):
+        RLPD.load(tmp_path / "m.zip", device="cpu", ent_coef_max="abc")
+    lower = RLPD.load(tmp_path / "m.zip", device="cpu", ent_coef_max=0.015, env=env)
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    lower.load_replay_buffer(tmp_path / "buffer.pkl")
+    lower.set_logger(configure(None, [""]))
+    lower.train(gradient_steps=1, batch_size=16)  # a lower cap holds from the first step
+    assert float(th.exp(lower.log_ent_coef.detach())) <= 0.015 * (1 + 1e-6)
+
+
+def test_a_model_saved_before_the_cap_existed_loads_uncapped(tmp_path) -> None:
+    model = RLPD("MlpPolicy", gym.make("Pendulum-v1"), buffer_size=100, ent_coef="auto_0.01")
+    del model.ent_coef_max  # what a checkpoint of an earlier version holds
+    model.save(tmp_path / "old.zip")
+    assert RLPD.load(tmp_path / "old.zip", device="cpu").ent_coef_max is None
 
 
 @pytest.mark.parametrize("kwargs, match", [

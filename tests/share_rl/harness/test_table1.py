@@ -205,13 +205,44 @@ def test_a_run_is_not_resumed_on_other_inputs_and_is_reevaluated_on_its_own(tmp_
     first = train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1)
     folder = train.run_dir("SHaRe-RL_no-vision", 0, "tiny", tmp_path)
     state = json.loads((folder / "state.json").read_text())
-    assert state["inputs"] == {"env_id": first["env_id"]}  # no vision: no encoder, no shifts
+    asked = {"bc_coef": 1.0, "bc_q_filter": True, "ent_coef": "auto_0.01", "ent_coef_max": 0.2}
+    assert state["inputs"] == {"env_id": first["env_id"], "algorithm": asked}  # no vision: no encoder, no shifts
+    trained = first["algorithm"]  # what the model trained with, the preset resolved
+    assert (trained["ent_coef"], trained["ent_coef_max"], trained["gamma"], trained["gradient_steps"]) == \
+        ("auto_0.01", 0.2, 0.99, 3)
     (folder / "state.json").write_text(json.dumps({**state, "inputs": {"env_id": "ShareRL/HanDD-AMP-NoVision-v1"}}))
     with pytest.raises(ValueError, match=r"cannot be resumed.*env_id: trained with 'ShareRL/HanDD-AMP-NoVision-v1'.*--restart"):
         train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1, resume=True)
+    fixed = {**state["inputs"], "algorithm": {**asked, "ent_coef": 0.01, "ent_coef_max": None}}
+    (folder / "state.json").write_text(json.dumps({**state, "inputs": fixed}))
+    with pytest.raises(ValueError, match=r"cannot be resumed.*algorithm: trained with .*'ent_coef': 0.01"):
+        train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1, resume=True)
+    # a checkpoint from before the algorithm settings were recorded is resumed on what it does record
+    (folder / "state.json").write_text(json.dumps({**state, "inputs": {"env_id": first["env_id"]}}))
+    train._check_resumable(get_row("SHaRe-RL_no-vision"), folder, train.run_inputs(get_row("SHaRe-RL_no-vision")), "")
     # a finished run of an older env version is evaluated on that version
     record = json.loads((folder / "result.json").read_text())
     old = {**record, "env_id": "ShareRL/HanDD-AMP-v2", "config": {**record["config"], "image_shifts": 0}}
     cfg, encoder, version = train.run_settings(get_row("SHaRe-RL"), old)
     assert version == 2 and cfg.image_shifts == 0 and (encoder.norm, encoder.stem_kind) == ("group", "7x7")
     assert train.run_settings(get_row("SHaRe-RL"), {})[2] == 0  # records without env_id predate v1
+
+
+def test_an_arms_collect_replaces_only_the_runs_it_collected(tmp_path):
+    import argparse
+
+    from share_rl.results import stored_records, write_results
+
+    old = [{"variant": "SHaRe-RL", "seed": 0, "profile": "paper", "success_rate": 1.0},
+           {"variant": "SHaRe-RL_fixed-temperature", "seed": 0, "profile": "paper", "success_rate": 0.5},
+           {"variant": "SHaRe-RL_fixed-temperature", "seed": 0, "profile": "quick", "success_rate": 0.1}]
+    write_results("arms", old, tmp_path)
+    args = argparse.Namespace(profile="paper", run_root=tmp_path / "runs", results_dir=tmp_path)
+    new = [{"variant": "SHaRe-RL_fixed-temperature", "seed": 0, "profile": "paper", "success_rate": 0.9}]
+    table1.merge_arm_records("arms", argparse.ArgumentParser(), args, new)
+    kept = {(r["variant"], r["profile"]): r["success_rate"] for r in stored_records(tmp_path / "arms.json")}
+    assert kept == {("SHaRe-RL", "paper"): 1.0, ("SHaRe-RL_fixed-temperature", "paper"): 0.9,
+                    ("SHaRe-RL_fixed-temperature", "quick"): 0.1}
+    with pytest.raises(SystemExit):  # nothing collected: an error, the file untouched
+        table1.merge_arm_records("arms", argparse.ArgumentParser(), args, [])
+    assert len(stored_records(tmp_path / "arms.json")) == 3

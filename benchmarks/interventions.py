@@ -6,7 +6,7 @@ fraction of training steps the corrective operator drove since the last evaluati
 deterministic evaluation's success rate, the training episodes' success rate and the temperature
 (``ent_coef``, from ``progress.csv``). A run still training contributes the windows its checkpoint
 history holds (``result.json`` once it is done). Merges the row's records into ``interventions.json``
-and draws ``interventions_<row>.png``.
+(replacing the row's stored records on the same env id) and draws ``interventions_<row>.png``.
 
     python -m benchmarks.interventions --row SHaRe-RL --profile paper [--run-root runs/table1]
 """
@@ -32,7 +32,8 @@ def load_history(folder: Path) -> tuple[list[dict], dict]:
     state = folder / "state.json"
     if state.is_file():
         saved = json.loads(state.read_text())
-        return saved.get("history", []), {"train_git_revs": saved.get("git_revs")}
+        return saved.get("history", []), {"train_git_revs": saved.get("git_revs"),
+                                          "env_id": (saved.get("inputs") or {}).get("env_id")}
     return [], {}
 
 
@@ -119,7 +120,10 @@ def main() -> None:
         falls[str(seed)] = bool(half and sum(rs[half:]) / len(rs[half:]) < sum(rs[:half]) / half)
     for r in records:
         r["falls"] = falls[str(r["seed"])]
-    merge_results("interventions", records, lambda r: r["row"] == args.row and r["profile"] == args.profile)
+    # runs of the row on another env version stay (the curves before and after a version bump)
+    envs = {r["env_id"] for r in records}
+    merge_results("interventions", records,
+                  lambda r: r["row"] == args.row and r["profile"] == args.profile and r.get("env_id") in envs)
     figure = plot(records, RESULTS_DIR / f"interventions_{args.row}.png")
     print("wrote", RESULTS_DIR / "interventions.json", "and", figure)
 

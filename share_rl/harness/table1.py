@@ -7,7 +7,8 @@
 Each (row, seed) runs as its own ``python -m share_rl.harness.train ... --resume`` process (log in
 its run folder, ``train.log``); ``--jobs`` of them at a time share the machine's cores. Finished
 runs (``result.json``) are skipped, killed ones continue from their checkpoint. Collecting writes
-``table1.json`` (one record per row, seed and profile; other profiles' records are kept),
+``table1.json`` (one record per row, seed and profile; the collected runs replace their own earlier
+records, every other record is kept),
 ``table1.md`` (ours next to the paper's), ``generalization.json`` and the figures
 ``table1_curves_<profile>.png``, ``occupancy_<profile>.png``, ``forces_<profile>.png``,
 ``generalization_<profile>.png`` into the results folder (:data:`share_rl.results.RESULTS_DIR`).
@@ -222,8 +223,12 @@ def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozense
 
 
 def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_DIR) -> None:
-    same_profile = lambda r: r.get("profile") == profile  # noqa: E731  (this collect replaces them)
-    records = merge_results("table1", [{k: r.get(k) for k in RECORD_FIELDS} for r in results], same_profile,
+    """Merge the collected runs into ``table1.json`` and ``generalization.json``, replacing the stored records
+    of the same row, seed and profile (the runs these supersede; rows not collected keep their records),
+    and rewrite ``table1.md`` from everything stored."""
+    collected = {(r["row"], r["seed"], r["profile"]) for r in results}
+    superseded = lambda r: (r.get("row"), r.get("seed"), r.get("profile")) in collected  # noqa: E731
+    records = merge_results("table1", [{k: r.get(k) for k in RECORD_FIELDS} for r in results], superseded,
                             results_dir)
     sections = {}
     for p in PROFILES:
@@ -239,7 +244,8 @@ def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_D
     (results_dir / "table1.md").write_text(header + "\n".join(sections.values()))
 
     gen = [g for r in results if r["row"] == "SHaRe-RL" for g in generalization_records(r)]
-    merge_results("generalization", gen, lambda r: same_profile(r) and r.get("source", "table1") == "table1",
+    merge_results("generalization", gen,
+                  lambda r: r.get("source", "table1") == "table1" and superseded({"row": "SHaRe-RL", **r}),
                   results_dir)
 
 

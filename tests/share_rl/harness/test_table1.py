@@ -175,6 +175,17 @@ def test_each_section_names_its_env_version_and_flags_a_mix(tmp_path):
         tmp_path / "table1.md").read_text()
 
 
+def test_collecting_one_row_keeps_the_other_rows_records(tmp_path):
+    run = {"seed": 0, "profile": "paper", "success_rate": 1.0, "cycle_time_s": 9.0, "cycle_time_success_s": 9.0,
+           "env_steps": 0, "wall_time_s": 1.0, "env_id": "ShareRL/HanDD-AMP-v1"}
+    table1.write_table("paper", [{**run, "row": "Human"}, {**run, "row": "Random"}], tmp_path)
+    table1.write_table("paper", [{**run, "row": "Human", "success_rate": 0.5, "env_id": "ShareRL/HanDD-AMP-v3"}],
+                       tmp_path)
+    records = {r["row"]: r for r in json.loads((tmp_path / "table1.json").read_text())["records"]}
+    assert set(records) == {"Human", "Random"} and records["Human"]["success_rate"] == 0.5
+    assert "Mixed env versions" in (tmp_path / "table1.md").read_text()
+
+
 def test_checkouts_line_names_each_commit_s_rows_and_the_unrecorded_ones():
     records = [{"row": "SHaRe-RL", "train_git_revs": ["a" * 40, "b" * 40 + "+dirty"]},
                {"row": "Human", "train_git_revs": ["a" * 40]}, {"row": "SHaRe-RL_PPO"}]

@@ -56,6 +56,11 @@ PROFILES: dict[str, Profile] = {
     "quick": Profile("quick", total_steps=3000, eval_every=1000),
     # 20k env steps = 33 min of robot time at 10 Hz, equal for every learner (the paper used 3 h).
     "paper": Profile("paper", total_steps=20_000, eval_every=2000),
+    # The paper's 3 h of robot time at 10 Hz, counted as env steps of the learned primitive: 3 x 3600 x 10.
+    # The scripted primitives around it (MP1 approach, MP3 snap-in and hold, MP6 retract: ~0.5 s plus ~4 s
+    # after a success) are not counted, so this is the most RL steps 3 h can hold; the paper's learners
+    # had fewer. Buffers reach ~3.6 GB per run (33 KB a transition), hence sparser checkpoints.
+    "paper-budget": Profile("paper-budget", total_steps=108_000, eval_every=6000, checkpoint_every=5000),
     # CI end-to-end check of the pipeline only (numbers are meaningless).
     # Algorithm choices at equal wall time (benchmarks/share_rl_variants.py): 15 min per run with
     # 2 runs sharing the 2 cores, whatever the env steps.

@@ -59,6 +59,7 @@ def test_unknown_row_and_bad_profile_are_named():
 def test_paper_budget_is_the_issues_budget():
     assert PROFILES["paper"].total_steps == 20_000
     assert PROFILES["paper"].final_eval_episodes == 20
+    assert PROFILES["paper-budget"].total_steps == 3 * 3600 * 10  # the paper's 3 h of robot time at 10 Hz
 
 
 def test_a_finished_run_resumes_without_retraining_and_refuses_to_overwrite(tmp_path):

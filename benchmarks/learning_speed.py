@@ -2,8 +2,9 @@
 
 Each seed trains with the ``speed`` profile (evaluated every 500 env steps on 10 deterministic
 rollouts without interventions; training stops at the first evaluation at >= 95 %), one after the
-other so that each has every core (``--threads``, default: all). Records per seed: ``seed``,
-``threads``, ``env_id``, ``env_steps_to_95``, ``wall_s_to_95`` (the harness's run clock: training
+other so that each has every core (``--threads``, default: all), the periodic evaluations in a worker
+process beside training (``--eval-worker``, default on: ``share-rl train --eval-worker``). Records per
+seed: ``seed``, ``threads``, ``eval_worker``, ``env_id``, ``env_steps_to_95``, ``wall_s_to_95`` (the harness's run clock: training
 and evaluations, from the first env step; building the envs, loading the encoder and the demos come
 before it and are in ``process_wall_s``, with the final evaluation), ``wall_s_per_1000_steps``, the curve and the commits it trained from. The figure
 puts the success curves next to the committed Table-1 SHaRe-RL runs (``table1.json``, paper
@@ -37,16 +38,17 @@ RUN_ROOT = Path("runs") / "learning_speed"
 TARGET_S = 600.0
 
 
-def measure(seed: int, threads: int, root: Path = RUN_ROOT) -> dict:
+def measure(seed: int, threads: int, root: Path = RUN_ROOT, eval_worker: bool = True) -> dict:
     """Train one seed from scratch (its old run folder is cleared) and return its record."""
     clear_run(run_dir(ROW, seed, PROFILE, root))
     probe_ms = row_learner_probe_ms(threads)
     start = time.perf_counter()
-    result = run(ROW, seed, PROFILE, root=root, threads=threads)
+    result = run(ROW, seed, PROFILE, root=root, threads=threads, eval_worker=eval_worker)
     total = time.perf_counter() - start
     steps, wall = result.get("steps_to_95"), result.get("wall_time_to_95_s")
     return {
-        "row": ROW, "profile": PROFILE, "seed": seed, "threads": threads, "env_id": result.get("env_id"),
+        "row": ROW, "profile": PROFILE, "seed": seed, "threads": threads, "eval_worker": eval_worker,
+        "env_id": result.get("env_id"),
         "env_steps_to_95": steps, "wall_s_to_95": wall,
         "wall_s_per_1000_steps": 1000.0 * result["wall_time_s"] / max(1, result["env_steps"]),
         "env_steps": result["env_steps"], "wall_time_s": result["wall_time_s"], "process_wall_s": total,
@@ -121,6 +123,9 @@ def main() -> None:
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
     parser.add_argument("--threads", type=int, default=os.cpu_count() or 2)
     parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
+    parser.add_argument("--eval-worker", action=argparse.BooleanOptionalAction, default=True,
+                        help="evaluate in a worker process while training goes on (default: on; the learner "
+                             "leaves about a core idle)")
     parser.add_argument("--before-run-root", type=Path, default=None,
                         help="a run root holding finished paper-profile runs of the row (e.g. runs/zero_shot) to "
                              "compare success per env step with (default: the seed's stored learning_speed record)")
@@ -139,7 +144,7 @@ def main() -> None:
     previous = {r["seed"]: previous_measurement(r) for r in stored if r.get("seed") in args.seeds}
     records = []
     for seed in args.seeds:
-        r = measure(seed, args.threads, args.run_root)
+        r = measure(seed, args.threads, args.run_root, args.eval_worker)
         if args.before_run_root is not None:
             r["before"] = earlier_run(seed, args.before_run_root)
         elif seed in previous:

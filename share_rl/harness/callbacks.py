@@ -24,36 +24,86 @@ class PeriodicEval(BaseCallback):
 
     Logged as ``eval/success_rate``, ``eval/cycle_time_s`` (TensorBoard/CSV) next to the training
     episodes' ``rollout/*`` keys of :class:`TaskMetricsCallback`.
+
+    :param worker: evaluate in this worker process while training goes on
+        (:class:`~share_rl.harness.eval_worker.EvaluationWorker`); ``None``: in place, training waits. With a
+        worker an entry is appended when its result arrives; its ``env_steps`` are those of the evaluated
+        policy, its ``wall_time_s`` the run's clock at the arrival, and a run stopped at
+        ``stop_at_success`` has trained on past the evaluated step until the result came back.
+    :param pending: training-side fields of evaluations a checkpoint left outstanding (``pending()``);
+        :meth:`resubmit` sends them again once the resumed model is at their step.
     """
 
-    def __init__(self, name: str, eval_env: gym.Env, every: int, episodes: int, seed: int,
+    def __init__(self, name: str, eval_env: gym.Env | None, every: int, episodes: int, seed: int,
                  metrics: TaskMetricsCallback, history: list, wall_offset: float,
-                 stop_at_success: float | None = None) -> None:
+                 stop_at_success: float | None = None, worker=None, pending: list[dict] | None = None) -> None:
         super().__init__()
+        if eval_env is None and worker is None:
+            raise ValueError("PeriodicEval needs an eval_env to evaluate in place, or a worker")
         self.name, self.eval_env, self.every, self.episodes, self.seed = name, eval_env, every, episodes, seed
         self.stop_at_success = stop_at_success
         self.metrics, self.history = metrics, history
+        self.worker = worker
+        self._pending: dict[int, dict] = {int(p["env_steps"]): dict(p) for p in (pending or [])}
+        self._reached = False
         self.start = time.perf_counter() - wall_offset
         self.interventions = self.steps = 0
 
     def wall_time(self) -> float:
         return time.perf_counter() - self.start
 
+    def pending(self) -> list[dict]:
+        """Training-side fields of the evaluations sent to the worker and not back yet (for a checkpoint)."""
+        return [self._pending[n] for n in sorted(self._pending)]
+
+    def resubmit(self, model) -> list[int]:
+        """Send the evaluations a checkpoint left outstanding at ``model``'s step again; returns the steps
+        dropped because the model is no longer the one they evaluate (it saved at another step)."""
+        dropped = [n for n in self._pending if n != model.num_timesteps]
+        for n in dropped:
+            del self._pending[n]
+        if self._pending:
+            self.model = model
+            for n in sorted(self._pending):  # a copy: evaluating in place pops the entry
+                self._send(n)
+        return dropped
+
+    def flush(self, before: int | None = None) -> None:
+        """Wait for the worker's outstanding evaluations (``before``: only those of earlier steps)."""
+        if self.worker is None:
+            return
+        while any(before is None or n < before for n in self._pending):
+            self._record(*self.worker.wait())  # results come back oldest first
+
+    def _send(self, n: int) -> None:
+        if self.worker is not None:
+            self.worker.submit(n, self.model.policy)
+        else:
+            self._record(n, evaluate(model_policy(self.model), self.eval_env, self.episodes, self.seed))
+
     def _on_step(self) -> bool:
         for info in self.locals["infos"]:
             self.interventions += int(bool(info.get("intervention", False)))
             self.steps += 1
+        if self.worker is not None and self._pending:
+            for n, result in self.worker.poll():
+                self._record(n, result)
         n = self.num_timesteps
-        if n % self.every:
-            return True
-        result = evaluate(model_policy(self.model), self.eval_env, self.episodes, self.seed)
-        recent = [e for e in self.metrics.episodes if e["env_steps"] > n - self.every]
-        result.update(env_steps=int(n), wall_time_s=self.wall_time(),
-                      intervention_rate=self.interventions / max(1, self.steps),
-                      train_success_rate=float(np.mean([e["success"] for e in recent])) if recent else None,
-                      train_episodes=len(recent), peak_rss_mb=peak_rss_mb())
+        if n % self.every == 0:
+            recent = [e for e in self.metrics.episodes if e["env_steps"] > n - self.every]
+            self._pending[n] = dict(env_steps=int(n), intervention_rate=self.interventions / max(1, self.steps),
+                                    train_success_rate=float(np.mean([e["success"] for e in recent])) if recent
+                                    else None, train_episodes=len(recent))
+            self.interventions = self.steps = 0
+            self._send(n)
+        if self._reached:
+            print(f"[{self.name}] reached {100 * self.stop_at_success:.0f} % success: training stops", flush=True)
+            return False
+        return True
+
+    def _record(self, n: int, result: dict) -> None:
+        result.update(self._pending.pop(n), wall_time_s=self.wall_time(), peak_rss_mb=peak_rss_mb())
         self.history.append(result)
-        self.interventions = self.steps = 0
         self.logger.record("eval/success_rate", result["success_rate"])
         self.logger.record("eval/cycle_time_s", result["cycle_time_s"])
         self.logger.record("rollout/intervention_rate_steps", result["intervention_rate"])
@@ -63,9 +113,7 @@ class PeriodicEval(BaseCallback):
               f"of {result['train_episodes']} episodes, interventions {100 * result['intervention_rate']:.0f} % of steps | "
               f"wall {result['wall_time_s']:.0f} s, peak RSS {result['peak_rss_mb']:.0f} MB", flush=True)
         if self.stop_at_success is not None and result["success_rate"] >= self.stop_at_success:
-            print(f"[{self.name}] reached {100 * self.stop_at_success:.0f} % success: training stops", flush=True)
-            return False
-        return True
+            self._reached = True
 
 
 class WallBudget(BaseCallback):

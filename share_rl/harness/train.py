@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import hashlib
 import json
 import os
@@ -41,6 +42,7 @@ import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from share_rl.harness.callbacks import OccupancyCallback, PeriodicEval, WallBudget, peak_rss_mb
+from share_rl.harness.eval_worker import EvaluationWorker
 from share_rl.harness.configs import (PROFILES, ROWS, Profile, RowConfig, algorithm_settings, get_profile,
                                       get_row)
 from share_rl.harness.evaluation import controller_policy, evaluate, model_policy
@@ -171,7 +173,7 @@ def _check_resumable(cfg: RowConfig, folder: Path, inputs: dict, restart_hint: s
 
 
 def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: bool, progress_bar: bool,
-          net: MPNet | None = None) -> dict:
+          net: MPNet | None = None, eval_worker: bool = False) -> dict:
     if not resume and has_checkpoint(folder):
         raise FileExistsError(f"{folder} already holds a run; pass --resume to continue it, or --restart to "
                               "start it over")
@@ -212,12 +214,23 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     history: list = state.get("history", [])
     occupancy: list = [tuple(p) for p in state.get("occupancy", [])]
     metrics = TaskMetricsCallback()
+    # the periodic evaluations on the core a run alone leaves idle (the final evaluation stays in place)
+    worker = EvaluationWorker(functools.partial(make_env, cfg.learner, vision=cfg.vision, training=False, seed=seed,
+                                                image_shifts=cfg.image_shifts, **net_env_kwargs(net)),
+                              profile.eval_episodes, seed) if eval_worker else None
     evaluator = PeriodicEval(f"{cfg.row} s{seed}", eval_env, profile.eval_every, profile.eval_episodes, seed,
-                             metrics, history, state.get("wall_time_s", 0.0), profile.stop_at_success)
+                             metrics, history, state.get("wall_time_s", 0.0), profile.stop_at_success,
+                             worker=worker, pending=state.get("pending_evals"))
+    for n in evaluator.resubmit(model):
+        print(f"[{cfg.row} s{seed}] the evaluation at {n} env steps was outstanding at the checkpoint of "
+              f"{model.num_timesteps}: dropped", flush=True)
 
     def extra_state() -> dict:
+        # earlier evaluations first; the one of this very step is kept as pending (resubmitted on resume)
+        evaluator.flush(before=model.num_timesteps)
         return {"history": history, "occupancy": occupancy, "wall_time_s": evaluator.wall_time(),
-                "demo_transitions": state.get("demo_transitions", 0), "git_revs": git_revs, "inputs": inputs}
+                "demo_transitions": state.get("demo_transitions", 0), "git_revs": git_revs, "inputs": inputs,
+                "pending_evals": evaluator.pending()}
 
     checkpointer = CheckpointCallback(profile.checkpoint_every, folder, extra_state=extra_state, handle_signals=True)
     callbacks = [metrics, evaluator, OccupancyCallback(occupancy), checkpointer]
@@ -228,13 +241,18 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     reached = (profile.stop_at_success is not None and bool(history)
                and history[-1]["success_rate"] >= profile.stop_at_success)
     # a resumed run whose budget is spent trains no further (the callback would still let one step through)
-    if remaining > 0 and not reached and not (budget is not None and budget.spent()):
-        try:
-            model.learn(remaining, callback=callbacks, reset_num_timesteps=False, progress_bar=progress_bar,
-                        log_interval=1)
-        finally:
-            checkpointer.restore_signal_handlers()
-            _flush_log(model)
+    try:
+        if remaining > 0 and not reached and not (budget is not None and budget.spent()):
+            try:
+                model.learn(remaining, callback=callbacks, reset_num_timesteps=False, progress_bar=progress_bar,
+                            log_interval=1)
+            finally:
+                checkpointer.restore_signal_handlers()
+                _flush_log(model)
+        evaluator.flush()
+    finally:
+        if worker is not None:
+            worker.close()
     wall = evaluator.wall_time()
     save_checkpoint(model, folder, {**extra_state(), "wall_time_s": wall})
 
@@ -318,9 +336,12 @@ def evaluate_controller(cfg: RowConfig, seed: int, profile: Profile) -> dict:
 
 def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, root: Path = RUN_ROOT,
         threads: int = 2, progress_bar: bool = False, restart: bool = False,
-        net: MPNet | dict | str | Path | None = None) -> dict:
+        net: MPNet | dict | str | Path | None = None, eval_worker: bool = False) -> dict:
     """Train/evaluate one (row, seed) and write ``result.json`` in its run folder; returns the result.
 
+    :param eval_worker: run the periodic evaluations in a worker process while training goes on
+        (:class:`~share_rl.harness.callbacks.PeriodicEval`): for a run alone on the machine, whose second
+        core the learner hardly uses.
     :param resume: continue from the run folder's checkpoint (a new run when there is none yet).
     :param restart: delete the run folder's checkpoint and logs first (:func:`clear_run`), start over.
     :param net: train an AMP row on this MP-Net instead of the hand-written one (a net, its dict, or
@@ -339,13 +360,13 @@ def run(row: str, seed: int = 0, profile: str = "quick", resume: bool = False, r
         clear_run(folder)
     _check_net(cfg, net, folder)
     if cfg.trains:
-        result = train(cfg, seed, prof, folder, resume, progress_bar, net)
+        result = train(cfg, seed, prof, folder, resume, progress_bar, net, eval_worker)
     else:
         result = evaluate_controller(cfg, seed, prof)
     # runs sharing the machine (share-rl table1 --jobs) make each other's wall time longer
     jobs = int(os.environ.get("SHARE_RL_TABLE1_JOBS", "1"))
     record = {"row": row, "seed": seed, "profile": profile, "env_id": env_id(cfg.learner or "SHaRe-RL"),
-              "threads": threads, "jobs": jobs, "config": asdict(cfg),
+              "threads": threads, "jobs": jobs, "eval_worker": bool(eval_worker and cfg.trains), "config": asdict(cfg),
               "profile_config": asdict(prof), **result}
     if cfg.trains and cfg.vision:
         record["encoder"] = result.get("inputs", {}).get("encoder", DEFAULT_WEIGHTS[-1])  # the frozen encoder's file
@@ -396,11 +417,14 @@ def main(argv: list[str] | None = None) -> None:
                         help="delete the run folder's checkpoint and logs, then start the run over")
     parser.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=sys.stdout.isatty(),
                         help="show a progress bar (default: when printing to a terminal)")
+    parser.add_argument("--eval-worker", action="store_true",
+                        help="run the periodic evaluations in a worker process while training goes on (for a run "
+                             "alone on the machine: it uses the core the learner leaves idle)")
     args = parser.parse_args(argv)
     name = f"[{args.row} s{args.seed}]"
     try:
         run(args.row, args.seed, args.profile, args.resume, args.run_root, args.threads, args.progress_bar,
-            args.restart, _read_net(parser, args.net))
+            args.restart, _read_net(parser, args.net), eval_worker=args.eval_worker)
     except (ValueError, FileExistsError, FileNotFoundError) as exc:
         parser.error(str(exc))
     except TrainingInterrupted as stop:

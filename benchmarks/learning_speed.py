@@ -2,8 +2,9 @@
 
 Each seed trains with the ``speed`` profile (evaluated every 500 env steps on 10 deterministic
 rollouts without interventions; training stops at the first evaluation at >= 95 %), one after the
-other so that each has every core (``--threads``, default: all), the periodic evaluations in a worker
-process beside training (``--eval-worker``, default on: ``share-rl train --eval-worker``). Records per
+other so that each has every core: the periodic evaluations in a worker process beside training
+(``--eval-worker``, default on: ``share-rl train --eval-worker``) and the learner on the other cores
+(``--threads``, default: all but the worker's). Records per
 seed: ``seed``, ``threads``, ``eval_worker``, ``env_id``, ``env_steps_to_95``, ``wall_s_to_95`` (the harness's run clock: training
 and evaluations, from the first env step; building the envs, loading the encoder and the demos come
 before it and are in ``process_wall_s``, with the final evaluation), ``wall_s_per_1000_steps``, the curve and the commits it trained from. The figure
@@ -88,6 +89,7 @@ def previous_measurement(record: dict) -> dict:
     return {"source": "learning_speed.json", "kind": "previous learning_speed run", "env_id": record.get("env_id"),
             "train_git_revs": record.get("train_git_revs"), "steps_to_95": record.get("env_steps_to_95"),
             "wall_s_to_95": record.get("wall_s_to_95"), "algorithm": record.get("algorithm"),
+            "threads": record.get("threads"), "eval_worker": record.get("eval_worker", False),
             "curve": [{k: h[k] for k in ("env_steps", "success_rate")} for h in record.get("curve", [])]}
 
 
@@ -121,7 +123,8 @@ def plot(records: list[dict], before: dict, path: Path) -> Path:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
-    parser.add_argument("--threads", type=int, default=os.cpu_count() or 2)
+    parser.add_argument("--threads", type=int, default=None,
+                        help="the learner's torch threads (default: all cores, one fewer with the eval worker)")
     parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
     parser.add_argument("--eval-worker", action=argparse.BooleanOptionalAction, default=True,
                         help="evaluate in a worker process while training goes on (default: on; the learner "
@@ -132,6 +135,8 @@ def main() -> None:
     parser.add_argument("--results-dir", type=Path, default=None, help="where to write (default: benchmarks/results)")
     parser.add_argument("--plot-only", action="store_true", help="redraw the figure from the written JSON, train nothing")
     args = parser.parse_args()
+    if args.threads is None:
+        args.threads = max(1, (os.cpu_count() or 2) - int(args.eval_worker))
     path = (args.results_dir or RESULTS_DIR) / "learning_speed.json"
     if args.plot_only:
         records = stored_records(path)

@@ -477,10 +477,11 @@ def section_learning_speed(results_dir: Path) -> list[str]:
              "run alone on the machine per seed (`speed` profile: evaluated every 500 env steps, at most 20k). "
              "Wall time: the harness's run clock (training and evaluations), from the first env step"
              + (f"; target ≤ {target:.0f} s." if target else "."), "", source("learning_speed", data), ""]
-    lines += md_table(("Seed", "Env", "Temperature", "Threads", "Env steps to 95 %", "Wall to 95 % [s]",
+    lines += md_table(("Seed", "Env", "Temperature", "Threads", "Eval worker", "Env steps to 95 %", "Wall to 95 % [s]",
                        "s per 1000 steps", "Probe [ms / gradient step]", "Final success [%]",
                        "Earlier run: steps to 95 %", "Target met"),
                       [[r["seed"], r.get("env_id"), temperature_text(r.get("algorithm")), r["threads"],
+                        mark(r.get("eval_worker", False)),
                         r.get("env_steps_to_95") or "not reached",
                         num(r.get("wall_s_to_95"), 0), num(r.get("wall_s_per_1000_steps"), 0),
                         num(r.get("probe_ms_per_grad_step"), 1), percent(r.get("final_success_rate")),

@@ -89,7 +89,7 @@ class PeriodicEval(BaseCallback):
             for n, result in self.worker.poll():
                 self._record(n, result)
         n = self.num_timesteps
-        if n % self.every == 0:
+        if n % self.every == 0 and not self._reached:
             recent = [e for e in self.metrics.episodes if e["env_steps"] > n - self.every]
             self._pending[n] = dict(env_steps=int(n), intervention_rate=self.interventions / max(1, self.steps),
                                     train_success_rate=float(np.mean([e["success"] for e in recent])) if recent
@@ -102,7 +102,10 @@ class PeriodicEval(BaseCallback):
         return True
 
     def _record(self, n: int, result: dict) -> None:
-        result.update(self._pending.pop(n), wall_time_s=self.wall_time(), peak_rss_mb=peak_rss_mb())
+        fields = self._pending.pop(n)
+        if self._reached:  # sent before the target's result came back: the in-place run never took these
+            return
+        result.update(fields, wall_time_s=self.wall_time(), peak_rss_mb=peak_rss_mb())
         self.history.append(result)
         self.logger.record("eval/success_rate", result["success_rate"])
         self.logger.record("eval/cycle_time_s", result["cycle_time_s"])

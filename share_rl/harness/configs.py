@@ -61,13 +61,13 @@ PROFILES: dict[str, Profile] = {
     # after a success) are not counted, so this is the most RL steps 3 h can hold; the paper's learners
     # had fewer. Buffers reach ~3.6 GB per run (33 KB a transition), hence sparser checkpoints.
     "paper-budget": Profile("paper-budget", total_steps=108_000, eval_every=6000, checkpoint_every=5000),
-    # CI end-to-end check of the pipeline only (numbers are meaningless).
     # Algorithm choices at equal wall time (benchmarks/share_rl_variants.py): 15 min per run with
     # 2 runs sharing the 2 cores, whatever the env steps.
     "equal-wall": Profile("equal-wall", total_steps=20_000, eval_every=1000, generalization_episodes=0,
                           wall_budget_s=900.0),
     # Time to 95 % (benchmarks/learning_speed.py): one run alone, evaluated every 500 env steps.
     "speed": Profile("speed", total_steps=20_000, eval_every=500, generalization_episodes=0, stop_at_success=0.95),
+    # CI end-to-end check of the pipeline only (numbers are meaningless).
     "tiny": Profile("tiny", total_steps=120, eval_every=60, eval_episodes=1, final_eval_episodes=1,
                     checkpoint_every=60, generalization_episodes=1),
 }

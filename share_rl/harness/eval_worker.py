@@ -3,16 +3,19 @@
 Two torch threads buy a SHaRe-RL run little over one (docs/notes.md, "Learning speed"), so a run alone
 leaves about a core idle; this worker uses it for the deterministic evaluations. The worker holds its own
 evaluation env (built by a picklable factory, with its own frozen encoder) and receives the policy's
-weights with each request (SB3's ``BasePolicy.save`` format, a few MB); the training process sends a
-request and goes on stepping. Results come back in request order. The evaluation itself is the same
+weights with each request (SB3's ``BasePolicy.save`` format, a few MB, written to the worker by a
+queue's feeder thread); the training process sends a request and goes on stepping. Results come back in request order. The evaluation itself is the same
 :func:`~share_rl.harness.evaluation.evaluate` on the same seeds, so a result matches what the training
-process would have measured in place (bit for bit on one thread).
+process would have measured in place (bit for bit when both use one torch thread; other thread counts
+can round matrix products differently). The worker ignores SIGINT and SIGTERM: the training process
+handles them (it checkpoints and stops the worker).
 """
 
 from __future__ import annotations
 
 import io
 import multiprocessing as mp
+import signal
 import traceback
 from collections.abc import Callable
 from typing import Any
@@ -29,9 +32,12 @@ class EvaluationWorkerError(RuntimeError):
     """The worker process failed (its traceback is the message) or died."""
 
 
-def _serve(conn, make_env: Callable[[], gym.Env], episodes: int, seed: int, threads: int) -> None:
+def _serve(requests, conn, make_env: Callable[[], gym.Env], episodes: int, seed: int, threads: int) -> None:
     from share_rl.harness.evaluation import evaluate
 
+    # a Ctrl-C reaches the whole process group: the training process saves its checkpoint and stops us
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     th.set_num_threads(threads)
     try:
         env = make_env()
@@ -39,7 +45,10 @@ def _serve(conn, make_env: Callable[[], gym.Env], episodes: int, seed: int, thre
         conn.send(("error", None, traceback.format_exc()))
         return
     while True:
-        request = conn.recv()
+        try:
+            request = requests.get()
+        except (EOFError, OSError):  # the training process is gone
+            break
         if request is None:
             break
         tag, policy_class, weights = request
@@ -48,6 +57,8 @@ def _serve(conn, make_env: Callable[[], gym.Env], episodes: int, seed: int, thre
             policy.set_training_mode(False)
             result = evaluate(lambda obs: policy.predict(obs, deterministic=True)[0], env, episodes, seed)
             conn.send(("result", tag, result))
+        except (BrokenPipeError, EOFError):  # the training process is gone
+            break
         except Exception:  # noqa: BLE001
             conn.send(("error", tag, traceback.format_exc()))
     env.close()
@@ -63,9 +74,11 @@ class EvaluationWorker:
 
     def __init__(self, make_env: Callable[[], gym.Env], episodes: int, seed: int, threads: int = 1) -> None:
         ctx = mp.get_context("spawn")  # a fresh interpreter: no forked torch thread pools or GL contexts
-        self._conn, child = ctx.Pipe()
-        self._process = ctx.Process(target=_serve, args=(child, make_env, episodes, seed, threads), daemon=True,
-                                    name="share-rl-eval")
+        # requests through a queue, whose feeder thread writes them: submitting never waits for a busy worker
+        self._requests = ctx.Queue()
+        self._conn, child = ctx.Pipe(duplex=False)
+        self._process = ctx.Process(target=_serve, args=(self._requests, child, make_env, episodes, seed, threads),
+                                    daemon=True, name="share-rl-eval")
         self._process.start()
         child.close()
         self._outstanding: list[Any] = []
@@ -77,14 +90,13 @@ class EvaluationWorker:
 
     def submit(self, tag: Any, policy: BasePolicy) -> None:
         """Ask for an evaluation of ``policy`` as it is now (its weights are copied before this returns)."""
-        buffer = io.BytesIO()
-        policy.save(buffer)
-        try:
-            self._conn.send((tag, type(policy), buffer.getvalue()))
-        except (BrokenPipeError, OSError):  # the worker is gone: say why when it told us
+        if not self._process.is_alive():  # say why when it told us
             while self._conn.poll():
                 self._receive()
-            raise EvaluationWorkerError(f"the evaluation worker is gone (exit code {self._process.exitcode})") from None
+            raise EvaluationWorkerError(f"the evaluation worker is gone (exit code {self._process.exitcode})")
+        buffer = io.BytesIO()
+        policy.save(buffer)
+        self._requests.put((tag, type(policy), buffer.getvalue()))
         self._outstanding.append(tag)
 
     def poll(self) -> list[tuple[Any, dict]]:
@@ -123,16 +135,15 @@ class EvaluationWorker:
         return tag, payload
 
     def close(self) -> None:
-        """Stop the worker (outstanding evaluations are dropped)."""
-        if self._process.is_alive():
-            try:
-                self._conn.send(None)
-            except (BrokenPipeError, OSError):
-                pass
+        """Stop the worker; with evaluations outstanding (an interrupted run) at once, dropping them."""
+        if self._process.is_alive() and not self._outstanding:
+            self._requests.put(None)
             self._process.join(timeout=CLOSE_TIMEOUT_S)
         if self._process.is_alive():
-            self._process.terminate()
+            self._process.kill()  # it ignores SIGINT and SIGTERM
             self._process.join(timeout=5.0)
+        self._requests.cancel_join_thread()  # requests it never read: do not wait to flush them
+        self._requests.close()
         self._conn.close()
 
     def __enter__(self) -> EvaluationWorker:

@@ -218,30 +218,32 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
     worker = EvaluationWorker(functools.partial(make_env, cfg.learner, vision=cfg.vision, training=False, seed=seed,
                                                 image_shifts=cfg.image_shifts, **net_env_kwargs(net)),
                               profile.eval_episodes, seed) if eval_worker else None
-    evaluator = PeriodicEval(f"{cfg.row} s{seed}", eval_env, profile.eval_every, profile.eval_episodes, seed,
-                             metrics, history, state.get("wall_time_s", 0.0), profile.stop_at_success,
-                             worker=worker, pending=state.get("pending_evals"))
-    for n in evaluator.resubmit(model):
-        print(f"[{cfg.row} s{seed}] the evaluation at {n} env steps was outstanding at the checkpoint of "
-              f"{model.num_timesteps}: dropped", flush=True)
-
-    def extra_state() -> dict:
-        # earlier evaluations first; the one of this very step is kept as pending (resubmitted on resume)
-        evaluator.flush(before=model.num_timesteps)
-        return {"history": history, "occupancy": occupancy, "wall_time_s": evaluator.wall_time(),
-                "demo_transitions": state.get("demo_transitions", 0), "git_revs": git_revs, "inputs": inputs,
-                "pending_evals": evaluator.pending()}
-
-    checkpointer = CheckpointCallback(profile.checkpoint_every, folder, extra_state=extra_state, handle_signals=True)
-    callbacks = [metrics, evaluator, OccupancyCallback(occupancy), checkpointer]
-    budget = WallBudget(profile.wall_budget_s, evaluator.wall_time) if profile.wall_budget_s is not None else None
-    if budget is not None:
-        callbacks.append(budget)
-    remaining = profile.total_steps - model.num_timesteps
-    reached = (profile.stop_at_success is not None and bool(history)
-               and history[-1]["success_rate"] >= profile.stop_at_success)
-    # a resumed run whose budget is spent trains no further (the callback would still let one step through)
     try:
+        evaluator = PeriodicEval(f"{cfg.row} s{seed}", eval_env, profile.eval_every, profile.eval_episodes, seed,
+                                 metrics, history, state.get("wall_time_s", 0.0), profile.stop_at_success,
+                                 worker=worker, pending=state.get("pending_evals"))
+        for n in evaluator.resubmit(model):
+            print(f"[{cfg.row} s{seed}] the evaluation at {n} env steps was outstanding at the checkpoint of "
+                  f"{model.num_timesteps}: dropped", flush=True)
+
+        def extra_state() -> dict:
+            # earlier evaluations first; the one of this very step is kept as pending (resubmitted on resume)
+            evaluator.flush(before=model.num_timesteps)
+            return {"history": history, "occupancy": occupancy, "wall_time_s": evaluator.wall_time(),
+                    "demo_transitions": state.get("demo_transitions", 0), "git_revs": git_revs, "inputs": inputs,
+                    "pending_evals": evaluator.pending()}
+
+        checkpointer = CheckpointCallback(profile.checkpoint_every, folder, extra_state=extra_state,
+                                          handle_signals=True)
+        callbacks = [metrics, evaluator, OccupancyCallback(occupancy), checkpointer]
+        budget = WallBudget(profile.wall_budget_s, evaluator.wall_time) if profile.wall_budget_s is not None else None
+        if budget is not None:
+            callbacks.append(budget)
+        remaining = profile.total_steps - model.num_timesteps
+        # any evaluation: with the worker, later ones may have come back below the target before the stop
+        reached = profile.stop_at_success is not None and any(h["success_rate"] >= profile.stop_at_success
+                                                               for h in history)
+        # a resumed run whose budget is spent trains no further (the callback would still let one step through)
         if remaining > 0 and not reached and not (budget is not None and budget.spent()):
             try:
                 model.learn(remaining, callback=callbacks, reset_num_timesteps=False, progress_bar=progress_bar,
@@ -250,6 +252,7 @@ def train(cfg: RowConfig, seed: int, profile: Profile, folder: Path, resume: boo
                 checkpointer.restore_signal_handlers()
                 _flush_log(model)
         evaluator.flush()
+        _flush_log(model)  # what the last results recorded after learn() returned
     finally:
         if worker is not None:
             worker.close()

@@ -40,6 +40,22 @@ def test_the_worker_scores_a_policy_as_the_training_process_would():
             worker.wait()
 
 
+def test_a_ctrl_c_to_the_process_group_leaves_the_worker_to_the_training_process():
+    import os
+    import signal
+
+    model = _model()
+    with EvaluationWorker(EVAL_ENV, episodes=1, seed=0) as worker:
+        worker.submit(0, model.policy)
+        first = worker.wait()  # serving now
+        os.kill(worker._process.pid, signal.SIGINT)
+        os.kill(worker._process.pid, signal.SIGTERM)
+        worker.submit(1, model.policy)
+        assert worker.wait() == (1, first[1])
+        worker.submit(2, model.policy)
+    assert not worker._process.is_alive()  # closed with a request outstanding: stopped at once
+
+
 def test_a_worker_that_cannot_build_its_env_says_why():
     model = _model()
     with EvaluationWorker(_broken_env, episodes=1, seed=0) as worker:
@@ -75,3 +91,47 @@ def test_a_run_with_the_eval_worker_records_the_same_evaluations(tmp_path):
     assert strip(there["curve"]) == strip(here["curve"])
     assert there["eval_worker"] and not here["eval_worker"]
     assert there["success_rate"] == here["success_rate"]  # the final evaluation, in place in both
+
+
+class _ScriptedWorker:
+    """Answers with preset success rates, when the test says the results have arrived."""
+
+    def __init__(self, success: dict[int, float]) -> None:
+        self.success, self.sent, self.arrived = success, [], 0
+
+    def submit(self, tag, policy) -> None:
+        self.sent.append(tag)
+
+    def _result(self, tag) -> tuple:
+        return tag, {"success_rate": self.success[tag], "cycle_time_s": 5.0}
+
+    def poll(self) -> list:
+        ready, self.sent = self.sent[:self.arrived], self.sent[self.arrived:]
+        self.arrived = 0
+        return [self._result(tag) for tag in ready]
+
+    def wait(self) -> tuple:
+        return self._result(self.sent.pop(0))
+
+
+@pytest.mark.parametrize("late", [False, True])
+def test_with_a_worker_a_run_stops_at_the_evaluation_that_reached_the_target_and_keeps_no_later_one(late):
+    model, history = _model(), []
+    worker = _ScriptedWorker({60: 1.0, 120: 0.0})
+    evaluator = PeriodicEval("t", None, 60, 1, 0, TaskMetricsCallback(), history, 0.0, stop_at_success=0.95,
+                             worker=worker)
+    evaluator.init_callback(model)
+    evaluator.update_locals({"infos": [{}]})
+
+    def step(n: int, arrived: int = 0) -> bool:
+        model.num_timesteps, worker.arrived = n, arrived
+        return evaluator.on_step()
+
+    assert step(60)  # sent; training goes on while the worker evaluates
+    if late:  # the 120 evaluation went out before the 60 one came back
+        assert step(120) and worker.sent == [60, 120]
+        assert not step(121, arrived=2)
+    else:
+        assert not step(120, arrived=1) and worker.sent == []  # reached: nothing more is sent
+    evaluator.flush()
+    assert [h["env_steps"] for h in history] == [60] and evaluator.pending() == []

@@ -33,7 +33,8 @@ from share_rl_envs.primitives import MPNet
 
 DEFAULT_SEEDS = (0, 1)
 #: Fields of a run's result.json that go into table1.json (the bulky occupancy and trace stay in runs/).
-RECORD_FIELDS = ("row", "seed", "profile", "env_id", "encoder", "success_rate", "cycle_time_s", "cycle_time_success_s", "env_steps",
+RECORD_FIELDS = ("row", "seed", "profile", "env_id", "encoder", "success_rate", "cycle_time_s", "cycle_time_success_s",
+                 "full_cycle_time_s", "env_steps",
                  "wall_time_s", "final_intervention_rate", "steps_to_95", "wall_time_to_95_s", "peak_rss_mb",
                  "episodes", "threads", "jobs", "train_git_revs", "algorithm", "curve")
 
@@ -222,14 +223,21 @@ def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozense
     return "\n".join(lines) + "\n"
 
 
+def table1_record(result: dict) -> dict:
+    """A run's ``table1.json`` record: :data:`RECORD_FIELDS` and the training intervention rate per
+    evaluation window, ``intervention_curve`` ``[[env_steps, rate], ...]`` (empty for the evaluated-only rows)."""
+    return {**{k: result.get(k) for k in RECORD_FIELDS},
+            "intervention_curve": [[h["env_steps"], h["intervention_rate"]] for h in result.get("curve") or []
+                                   if h.get("intervention_rate") is not None]}
+
+
 def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_DIR) -> None:
     """Merge the collected runs into ``table1.json`` and ``generalization.json``, replacing the stored records
     of the same row, seed and profile (the runs these supersede; rows not collected keep their records),
     and rewrite ``table1.md`` from everything stored."""
     collected = {(r["row"], r["seed"], r["profile"]) for r in results}
     superseded = lambda r: (r.get("row"), r.get("seed"), r.get("profile")) in collected  # noqa: E731
-    records = merge_results("table1", [{k: r.get(k) for k in RECORD_FIELDS} for r in results], superseded,
-                            results_dir)
+    records = merge_results("table1", [table1_record(r) for r in results], superseded, results_dir)
     sections = {}
     for p in PROFILES:
         rs = [r for r in records if r.get("profile") == p]

@@ -184,6 +184,10 @@ def test_collecting_one_row_keeps_the_other_rows_records(tmp_path):
                        tmp_path)
     records = {r["row"]: r for r in json.loads((tmp_path / "table1.json").read_text())["records"]}
     assert set(records) == {"Human", "Random"} and records["Human"]["success_rate"] == 0.5
+    assert records["Human"]["intervention_curve"] == []
+    curve = [{"env_steps": 60, "intervention_rate": 0.5}, {"env_steps": 120, "intervention_rate": 0.25}]
+    assert table1.table1_record({**run, "row": "SHaRe-RL", "curve": curve})["intervention_curve"] == \
+        [[60, 0.5], [120, 0.25]]
     assert "Mixed env versions" in (tmp_path / "table1.md").read_text()
 
 

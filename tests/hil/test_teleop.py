@@ -134,18 +134,27 @@ def test_an_egl_process_refuses_an_x11_window_clearly(display) -> None:
         teleop.TeleopWindow()
 
 
-def _window_id(display: str, timeout: float = 90.0) -> str:
-    """The teleop window's X id, once it exists (xdotool's --name misses SDL's UTF-8 titles; match names)."""
+def _window_id(display: str, timeout: float = 90.0, process: subprocess.Popen | None = None) -> str:
+    """The teleop window's X id, once it exists (xdotool's --name misses SDL's UTF-8 titles; match names).
+
+    :param process: the process that opens the window: when it exits first, its output is the error."""
     env = {**os.environ, "DISPLAY": display}
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
+        if process is not None and process.poll() is not None:
+            raise AssertionError(f"the teleop process exited ({process.returncode}) before its window appeared:\n"
+                                 f"{process.communicate()[0]}")
         ids = subprocess.run(["xdotool", "search", "--class", "."], capture_output=True, text=True, env=env).stdout
         for window in ids.split():
             name = subprocess.run(["xdotool", "getwindowname", window], capture_output=True, text=True, env=env)
             if name.stdout.strip() == teleop.WINDOW_TITLE:
                 return window
         time.sleep(0.2)
-    raise AssertionError(f"no {teleop.WINDOW_TITLE!r} window appeared within {timeout} s")
+    output = ""
+    if process is not None:  # what it printed while no window appeared
+        process.kill()
+        output = "; the teleop process printed:\n" + process.communicate()[0]
+    raise AssertionError(f"no {teleop.WINDOW_TITLE!r} window appeared within {timeout} s{output}")
 
 
 def test_the_cli_under_xvfb_takes_real_x_key_events(display, tmp_path) -> None:
@@ -156,7 +165,7 @@ def test_the_cli_under_xvfb_takes_real_x_key_events(display, tmp_path) -> None:
                             "--max-steps", "30", "--fps", "10", "--record", str(tmp_path)],
                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        window = _window_id(display)
+        window = _window_id(display, process=run)
         xdo = lambda *args: subprocess.run(["xdotool", *args], env=env, check=True, timeout=30)  # noqa: E731
         xdo("windowfocus", window)
         xdo("keydown", "w")

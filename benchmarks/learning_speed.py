@@ -71,6 +71,11 @@ def before_curves(seeds: list[int]) -> dict[int, dict]:
             if r.get("row") == ROW and r.get("profile") == "paper" and r["seed"] in seeds and r.get("curve")}
 
 
+def success_curve(history: list[dict]) -> list[dict]:
+    """A run's evaluation history as the ``before`` curve keeps it: env steps and success rate."""
+    return [{k: h[k] for k in ("env_steps", "success_rate")} for h in history]
+
+
 def earlier_run(seed: int, root: Path) -> dict | None:
     """The finished paper-profile run of the row and ``seed`` under ``root`` (its env id, commits and
     success curve), or None when there is none."""
@@ -80,7 +85,7 @@ def earlier_run(seed: int, root: Path) -> dict | None:
     result = json.loads(path.read_text())
     return {"source": str(path), "kind": "earlier paper-profile run", "env_id": result.get("env_id"),
             "train_git_revs": result.get("train_git_revs"), "steps_to_95": result.get("steps_to_95"),
-            "curve": [{k: h[k] for k in ("env_steps", "success_rate")} for h in result.get("curve", [])]}
+            "curve": success_curve(result.get("curve", []))}
 
 
 def previous_measurement(record: dict) -> dict:
@@ -90,7 +95,7 @@ def previous_measurement(record: dict) -> dict:
             "train_git_revs": record.get("train_git_revs"), "steps_to_95": record.get("env_steps_to_95"),
             "wall_s_to_95": record.get("wall_s_to_95"), "algorithm": record.get("algorithm"),
             "threads": record.get("threads"), "eval_worker": record.get("eval_worker", False),
-            "curve": [{k: h[k] for k in ("env_steps", "success_rate")} for h in record.get("curve", [])]}
+            "curve": success_curve(record.get("curve", []))}
 
 
 def plot(records: list[dict], before: dict, path: Path) -> Path:

@@ -117,6 +117,13 @@ def stored_records(path: Path) -> list[dict]:
     return json.loads(path.read_text())["records"] if path.is_file() else []
 
 
+def same_runs(records: list[dict], keys: tuple[str, ...]) -> Callable[[dict], bool]:
+    """A ``replaces`` for :func:`merge_results`: a stored record whose ``keys`` (e.g. row, seed, profile)
+    match one of ``records``' is the run they supersede."""
+    runs = {tuple(r.get(k) for k in keys) for r in records}
+    return lambda stored: tuple(stored.get(k) for k in keys) in runs
+
+
 def merge_results(name: str, records: list[dict], replaces: Callable[[dict], bool],
                   results_dir: Path | None = None) -> list[dict]:
     """Add ``records`` to ``<results_dir>/<name>.json``, dropping the stored records ``replaces`` picks

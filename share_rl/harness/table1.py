@@ -28,7 +28,7 @@ import numpy as np
 
 from share_rl.harness.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, get_row
 from share_rl.harness.train import LEGACY_ENCODER, RUN_ROOT, record_env_version, run_dir
-from share_rl.results import RESULTS_DIR, merge_results
+from share_rl.results import RESULTS_DIR, merge_results, same_runs
 from share_rl_envs.primitives import MPNet
 
 DEFAULT_SEEDS = (0, 1)
@@ -113,9 +113,7 @@ def merge_arm_records(name: str, parser: argparse.ArgumentParser, args: argparse
     such as an arm's records under the name it had then, stay); returns all stored records after the merge."""
     if not records:
         parser.error(f"no finished runs under {args.run_root / args.profile}; run without --collect first")
-    runs = {(r["variant"], r["seed"], r["profile"]) for r in records}
-    return merge_results(name, records, lambda r: (r.get("variant"), r.get("seed"), r.get("profile")) in runs,
-                         args.results_dir)
+    return merge_results(name, records, same_runs(records, ("variant", "seed", "profile")), args.results_dir)
 
 
 def arm_records(records: list[dict], variant: str) -> list[dict]:
@@ -235,8 +233,7 @@ def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_D
     """Merge the collected runs into ``table1.json`` and ``generalization.json``, replacing the stored records
     of the same row, seed and profile (the runs these supersede; rows not collected keep their records),
     and rewrite ``table1.md`` from everything stored."""
-    collected = {(r["row"], r["seed"], r["profile"]) for r in results}
-    superseded = lambda r: (r.get("row"), r.get("seed"), r.get("profile")) in collected  # noqa: E731
+    superseded = same_runs(results, ("row", "seed", "profile"))
     records = merge_results("table1", [table1_record(r) for r in results], superseded, results_dir)
     sections = {}
     for p in PROFILES:

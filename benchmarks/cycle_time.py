@@ -31,9 +31,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from share_rl.harness.configs import CYCLE_TIME_VARIANTS, changes_from_base, get_row  # noqa: E402
-from share_rl.harness.table1 import (arm_records, arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
-                              sem)
+from share_rl.harness.table1 import (arm_records, arms_parser, exit_if_failed, load_results, merge_arm_records,  # noqa: E402
+                                    run_all)
 from share_rl.harness.figures import save_figure  # noqa: E402
+from share_rl.stats import format_mean_ci  # noqa: E402
 
 PROFILE = "paper"
 ARMS = list(CYCLE_TIME_VARIANTS)
@@ -64,7 +65,7 @@ def _mean(values: list) -> str:
 
 
 def summary(records: list[dict]) -> str:
-    lines = ["| Variant | Changes | Success [%] | Time [s] | Expert time [s] | Time of successes [s] | "
+    lines = ["| Variant | Changes | Success [%] [95 % CI] | Time [s] [95 % CI] | Expert time [s] | Time of successes [s] | "
              "Expert's [s] | Steps to 95 % | Wall time / run [min] | Seeds |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for arm in ARMS:
@@ -74,7 +75,7 @@ def summary(records: list[dict]) -> str:
         succ = [100 * r["success_rate"] for r in rs]
         cyc = [r["cycle_time_s"] for r in rs]
         lines.append(
-            f"| {arm} | {_changes(rs[0])} | {np.mean(succ):.0f} ± {sem(succ):.0f} | {np.mean(cyc):.2f} ± {sem(cyc):.2f} | "
+            f"| {arm} | {_changes(rs[0])} | {format_mean_ci(succ, 0)} | {format_mean_ci(cyc, 2)} | "
             f"{_mean([r['expert_cycle_time_s'] for r in rs])} | {_mean([r['cycle_time_success_s'] for r in rs])} | "
             f"{_mean([r['expert_cycle_time_success_s'] for r in rs])} | {[r['steps_to_95'] for r in rs]} | "
             f"{np.mean([r['wall_time_s'] for r in rs]) / 60:.1f} | {','.join(str(r['seed']) for r in rs)} |")

@@ -29,9 +29,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from share_rl.harness.configs import VARIANTS, get_row, settings  # noqa: E402
-from share_rl.harness.table1 import (arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
-                              sem)
+from share_rl.harness.table1 import (arms_parser, exit_if_failed, load_results, merge_arm_records,  # noqa: E402
+                                    run_all)
 from share_rl.harness.figures import save_figure  # noqa: E402
+from share_rl.stats import bootstrap_ci, format_mean_ci  # noqa: E402
 from share_rl_algos.rlpd.presets import DEFAULT_PRESET  # noqa: E402
 
 PROFILE = "equal-wall"
@@ -50,7 +51,7 @@ def record(result: dict) -> dict:
 
 
 def summary(records: list[dict]) -> str:
-    lines = ["| Variant | Preset | Shifts | Q-filtered BC | Success [%] | Time [s] | Env steps | Gradient steps | Seeds |",
+    lines = ["| Variant | Preset | Shifts | Q-filtered BC | Success [%] [95 % CI] | Time [s] | Env steps | Gradient steps | Seeds |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for arm in ARMS:
         rs = [r for r in records if r["variant"] == arm]
@@ -60,7 +61,7 @@ def summary(records: list[dict]) -> str:
         known = [r["gradient_steps"] for r in rs if r.get("gradient_steps") is not None]
         grads = f"{np.mean(known):.0f}" if known else "-"  # not recorded by runs older than the field
         lines.append(f"| {arm} | {rs[0]['preset']} | {rs[0]['image_shifts']} | {'yes' if rs[0]['bc_q_filter'] else 'no'} | "
-                     f"{np.mean(succ):.0f} ± {sem(succ):.0f} | "
+                     f"{format_mean_ci(succ, 0)} | "
                      f"{np.mean([r['cycle_time_s'] for r in rs]):.1f} | {np.mean([r['env_steps'] for r in rs]):.0f} | "
                      f"{grads} | {len(rs)} |")
     return "\n".join(lines)
@@ -83,9 +84,11 @@ def figure(records: list[dict], out: Path) -> Path:
     ax_curve.set_ylabel("eval success (10 rollouts; star: final, 20)")
     ax_curve.grid(alpha=0.3)
     ax_curve.legend(fontsize=8)
-    means = [np.mean([100 * r["success_rate"] for r in records if r["variant"] == a]) for a in names]
-    sems = [sem([100 * r["success_rate"] for r in records if r["variant"] == a]) for a in names]
-    ax_final.bar(range(len(names)), means, yerr=sems, capsize=4, color="tab:blue", alpha=0.7)
+    finals = [[100 * r["success_rate"] for r in records if r["variant"] == a] for a in names]
+    means = [np.mean(f) for f in finals]
+    intervals = np.array([bootstrap_ci(f) for f in finals]).reshape(-1, 2)
+    errors = np.abs(intervals.T - np.asarray(means))  # 95 % bootstrap interval as asymmetric error bars
+    ax_final.bar(range(len(names)), means, yerr=errors, capsize=4, color="tab:blue", alpha=0.7)
     for i, a in enumerate(names):
         ax_final.scatter([i] * sum(r["variant"] == a for r in records),
                          [100 * r["success_rate"] for r in records if r["variant"] == a], color="k", zorder=3, s=12)

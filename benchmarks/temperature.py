@@ -34,9 +34,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from share_rl.harness.configs import changes_from_base, get_row  # noqa: E402
-from share_rl.harness.table1 import (arm_records, arms_parser, exit_if_failed, load_results, merge_arm_records, run_all,  # noqa: E402
-                              sem)
+from share_rl.harness.table1 import (arm_records, arms_parser, exit_if_failed, load_results, merge_arm_records,  # noqa: E402
+                                    run_all)
 from share_rl.harness.figures import save_figure  # noqa: E402
+from share_rl.stats import format_mean_ci  # noqa: E402
 from share_rl.harness.train import run_dir  # noqa: E402
 
 PROFILE = "paper"
@@ -83,7 +84,7 @@ def _final_alpha(r: dict) -> float:
 
 
 def summary(records: list[dict]) -> str:
-    lines = ["| Variant | Changes | Success [%] (seeds) | Best periodic eval [%] | Cycle time [s] | Final alpha | "
+    lines = ["| Variant | Changes | Success [%] [95 % CI] (seeds) | Best periodic eval [%] | Cycle time [s] | Final alpha | "
              "Steps to 95 % | Wall time / run [min] |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for arm, base in zip(ARMS, BASES):
@@ -100,7 +101,7 @@ def summary(records: list[dict]) -> str:
             alphas = ", ".join(f"{_final_alpha(r):.3g}" for r in rs)
             cycle = np.mean([r["cycle_time_s"] for r in rs])
             wall = np.mean([r["wall_time_s"] for r in rs]) / 60
-            lines.append(f"| {variant} | {what} | {np.mean(succ):.0f} ± {sem(succ):.0f} ({seeds}) | {peaks} | "
+            lines.append(f"| {variant} | {what} | {format_mean_ci(succ, 0)} ({seeds}) | {peaks} | "
                          f"{cycle:.2f} | {alphas} | {[r['steps_to_95'] for r in rs]} | {wall:.1f} |")
     return "\n".join(lines)
 

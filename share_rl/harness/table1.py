@@ -29,6 +29,7 @@ import numpy as np
 from share_rl.harness.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, get_row
 from share_rl.harness.train import LEGACY_ENCODER, RUN_ROOT, record_env_version, run_dir
 from share_rl.results import RESULTS_DIR, merge_results, same_runs
+from share_rl.stats import bootstrap_ci
 from share_rl_envs.primitives import MPNet
 
 DEFAULT_SEEDS = (0, 1)
@@ -140,13 +141,9 @@ def load_results(profile: str, root: Path = RUN_ROOT) -> list[dict]:
     return found
 
 
-def sem(values: list[float]) -> float:
-    v = np.asarray(values, dtype=float)
-    return float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0
-
-
 def summarize(results: list[dict]) -> dict[str, dict]:
-    """Row -> mean and s.e.m. over seeds of success (%), cycle time, env steps and wall time."""
+    """Row -> mean over seeds of success (%), cycle time, env steps and wall time, and the 95 % bootstrap
+    intervals (:func:`share_rl.stats.bootstrap_ci`) of success and cycle time."""
     table = {}
     for row in ROWS:
         runs = [r for r in results if r["row"] == row]
@@ -155,8 +152,8 @@ def summarize(results: list[dict]) -> dict[str, dict]:
         succ = [100 * r["success_rate"] for r in runs]
         cyc = [r["cycle_time_s"] for r in runs]
         cyc_ok = [r["cycle_time_success_s"] for r in runs if r.get("cycle_time_success_s") is not None]
-        table[row] = {"seeds": sorted(r["seed"] for r in runs), "success": np.mean(succ), "success_sem": sem(succ),
-                      "cycle": np.mean(cyc), "cycle_sem": sem(cyc),
+        table[row] = {"seeds": sorted(r["seed"] for r in runs), "success": np.mean(succ), "success_ci": bootstrap_ci(succ),
+                      "cycle": np.mean(cyc), "cycle_ci": bootstrap_ci(cyc),
                       "cycle_success": float(np.mean(cyc_ok)) if cyc_ok else None, "env_steps": int(np.mean([r["env_steps"] for r in runs])),
                       "wall_min": np.mean([r["wall_time_s"] for r in runs]) / 60,
                       "rss_mb": max((r.get("peak_rss_mb") or 0) for r in runs),
@@ -196,7 +193,8 @@ def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozense
     tick = lambda b: "✓" if b else "✗"  # noqa: E731
     notes = "".join(f" ({VERSION_NOTES[v]})" for v in sorted(versions) if v in VERSION_NOTES)
     lines = [f"## Profile `{profile}`: {prof.total_steps} env steps per learner, final evaluation "
-             f"{prof.final_eval_episodes} deterministic rollouts without interventions, mean ± s.e.m. over seeds",
+             f"{prof.final_eval_episodes} deterministic rollouts without interventions, mean over seeds "
+             "[95 % bootstrap interval]",
              "",
              f"Envs: {', '.join(sorted(versions))}{notes}."
              + (" **Mixed env versions: rerun the older rows.**" if len(versions) > 1 else ""),
@@ -210,7 +208,8 @@ def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozense
         paper = PAPER_TABLE1[row]
         learned = cfg.trains
         lines.append(
-            f"| {row} | {t['success']:.0f} ± {t['success_sem']:.0f} | {t['cycle']:.1f} ± {t['cycle_sem']:.1f} | "
+            f"| {row} | {t['success']:.0f} [{t['success_ci'][0]:.0f}, {t['success_ci'][1]:.0f}] | "
+            f"{t['cycle']:.1f} [{t['cycle_ci'][0]:.1f}, {t['cycle_ci'][1]:.1f}] | "
             f"{'-' if t['cycle_success'] is None else format(t['cycle_success'], '.1f')} | {paper[0]:.0f} | {paper[1]:.1f} | {tick(cfg.structured) if learned else '-'} | "
             f"{tick(cfg.demos) if learned else '-'} | {tick(cfg.interventions) if learned else '-'} | "
             f"{','.join(map(str, t['seeds']))} | {t['env_steps']} | {t['wall_min']:.1f} |")

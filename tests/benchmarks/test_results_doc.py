@@ -41,7 +41,7 @@ def test_output_follows_the_data(tmp_path):
     (results / "table1.json").write_text(json.dumps(table1))
     after_doc, after_block = results_doc.render_results(results), results_doc.readme_block(results)
     assert after_doc != before_doc and after_block != before_block
-    assert "12 (12, 12)" in after_doc or "12 ± 0 (12, 12)" in after_doc
+    assert "12 [12, 12] (12, 12)" in after_doc
     assert results_doc.render_results(results) == after_doc  # deterministic
 
 
@@ -50,10 +50,10 @@ def test_readme_without_markers_is_an_error():
         results_doc.render_readme("# a README without the markers\n")
 
 
-def test_mean_sem():
-    assert results_doc.mean_sem([0.95, 1.0]) == pytest.approx((0.975, 0.025))
-    assert results_doc.mean_sem([3.0]) == (3.0, 0.0)
-    assert results_doc.pm([0.95, 1.0], 100, 0) == "98 ± 2 (95, 100)"
+def test_mean_with_bootstrap_interval():
+    assert results_doc.pm([0.95, 1.0], 100, 0) == "98 [95, 100] (95, 100)"
+    assert results_doc.pm([0.95, 1.0], 100, 0, per_seed=False) == "98 [95, 100]"
+    assert results_doc.pm([3.0]) == "3.0 [3.0, 3.0]"
     assert results_doc.pm([None, None]) == "-"
 
 

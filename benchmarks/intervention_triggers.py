@@ -1,0 +1,133 @@
+"""What makes the corrective operator take over a trained SHaRe-RL policy: per-trigger counts.
+
+The training intervention rate of SHaRe-RL barely falls on v3 (0.45 -> 0.40 over 20k env steps) while
+its deterministic evaluations reach 100 %. This benchmark asks which of the operator's triggers
+(:class:`share_rl_envs.hil.operators.ScriptedOperator`) fire on the *final* policy of each finished run,
+in the run's own training env (its env version, encoder and image shifts, the corrective operator),
+once with actions sampled from the policy as during training (``mode="stochastic"``) and once with
+its deterministic action (``mode="deterministic"``). A trigger that fires on the sampled actions but
+not on the deterministic ones is the policy's exploration noise, not a failure of what it learned.
+
+    python -m benchmarks.intervention_triggers [--run-root runs/table1_v3] [--profile paper] [--episodes 30]
+
+Writes ``benchmarks/results/intervention_triggers.json``, one record per (run, mode): ``row``, ``seed``,
+``profile``, ``env_id``, ``mode``, ``episodes``, ``steps``, ``intervention_rate`` (operator-driven share
+of steps), ``corrections_per_episode``, ``triggers`` (trigger -> corrections), ``trigger_steps``
+(trigger -> operator-driven steps), ``endings`` (how corrections ended -> count), ``mean_correction_steps``,
+``first_correction_step`` (mean episode step of an episode's first correction), ``success_rate``,
+``mean_episode_steps``, ``training_intervention_rate`` (the run's last training window, for
+comparison) and ``train_git_revs``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from share_rl.harness.configs import get_profile, get_row
+from share_rl.harness.train import RUN_ROOT, run_dir, run_settings
+from share_rl.results import RESULTS_DIR, write_results
+from share_rl_algos.baselines import baseline_class, make_env
+from share_rl_envs.hil import InterventionWrapper
+from share_rl_envs.hil.operators import TRIGGERS
+
+ROW = "SHaRe-RL"
+MODES = ("stochastic", "deterministic")
+#: Episode seeds of this benchmark start here (+ 1000 * run seed): none of a run's training resets.
+SEED_BASE = 50_000
+
+
+def _operator(env):
+    layer = env
+    while not isinstance(layer, InterventionWrapper):
+        if not hasattr(layer, "env"):
+            raise TypeError("the training env has no InterventionWrapper: does the row train with interventions?")
+        layer = layer.env
+    return layer.operator
+
+
+def run_mode(model, env, mode: str, episodes: int, seed: int) -> dict:
+    """``episodes`` training episodes of ``model`` under the corrective operator; the trigger statistics."""
+    operator = _operator(env)
+    steps = driven = successes = 0
+    triggers, trigger_steps, endings = Counter(), Counter(), Counter()
+    lengths, firsts, episode_steps = [], [], []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=SEED_BASE + 1000 * seed + i)
+        done, n = False, 0
+        while not done:
+            action, _ = model.predict(obs, deterministic=(mode == "deterministic"))
+            obs, _, terminated, truncated, info = env.step(action)
+            n += 1
+            driven += int(info["intervention"])
+            done = terminated or truncated
+        steps += n
+        episode_steps.append(n)
+        successes += int(bool(info.get("is_success")))
+        for c in operator.corrections:
+            triggers[c["trigger"]] += 1
+            trigger_steps[c["trigger"]] += c["steps"]
+            endings[str(c["ended"])] += 1  # "None": still running when the episode ended
+            lengths.append(c["steps"])
+        if operator.corrections:
+            firsts.append(operator.corrections[0]["start"])
+    return {"mode": mode, "episodes": episodes, "steps": steps, "intervention_rate": driven / steps,
+            "corrections_per_episode": sum(triggers.values()) / episodes,
+            "triggers": {t: triggers[t] for t in TRIGGERS}, "trigger_steps": {t: trigger_steps[t] for t in TRIGGERS},
+            "endings": dict(sorted(endings.items())),
+            "mean_correction_steps": float(np.mean(lengths)) if lengths else None,
+            "first_correction_step": float(np.mean(firsts)) if firsts else None,
+            "success_rate": successes / episodes, "mean_episode_steps": float(np.mean(episode_steps))}
+
+
+def measure_run(folder: Path, episodes: int) -> list[dict]:
+    record = json.loads((folder / "result.json").read_text())
+    cfg, encoder, version = run_settings(get_row(record["row"]), record)
+    model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
+    env = make_env(cfg.learner, vision=cfg.vision, training=True, seed=record["seed"], encoder=encoder,
+                   interventions=cfg.interventions, image_shifts=cfg.image_shifts, version=version)
+    base = {"row": record["row"], "seed": record["seed"], "profile": record["profile"], "env_id": record["env_id"],
+            "training_intervention_rate": record.get("final_intervention_rate"),
+            "train_git_revs": record.get("train_git_revs")}
+    out = []
+    for mode in MODES:
+        stats = run_mode(model, env, mode, episodes, record["seed"])
+        print(f"[{record['row']} s{record['seed']}] {mode}: interventions {stats['intervention_rate']:.2f} of steps, "
+              f"{stats['corrections_per_episode']:.2f} corrections/episode {stats['triggers']}, "
+              f"endings {stats['endings']}, success {100 * stats['success_rate']:.0f} %", flush=True)
+        out.append({**base, **stats})
+    env.close()
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run-root", type=Path, default=RUN_ROOT.parent / "table1_v3")
+    parser.add_argument("--profile", default="paper")
+    parser.add_argument("--seeds", nargs="+", type=int, default=None, help="default: every finished seed")
+    parser.add_argument("--episodes", type=int, default=30, help="training episodes per run and mode")
+    parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
+    args = parser.parse_args(argv)
+    try:
+        get_profile(args.profile)
+    except ValueError as exc:
+        parser.error(str(exc))
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    row_root = run_dir(ROW, 0, args.profile, args.run_root).parent
+    folders = sorted(f for f in row_root.glob("s*") if (f / "result.json").is_file()
+                     and (args.seeds is None or int(f.name[1:]) in args.seeds))
+    if not folders:
+        parser.error(f"no finished {ROW} runs under {row_root}; train them with `share-rl table1 --profile "
+                     f"{args.profile} --rows {ROW} --run-root {args.run_root}`")
+    records = [r for folder in folders for r in measure_run(folder, args.episodes)]
+    path = write_results("intervention_triggers", records, args.results_dir)
+    print("wrote", path)
+
+
+if __name__ == "__main__":
+    main()

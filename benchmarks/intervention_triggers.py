@@ -7,13 +7,17 @@ in the run's own training env (its env version, encoder and image shifts, the co
 once with actions sampled from the policy as during training (``mode="stochastic"``) and once with
 its deterministic action (``mode="deterministic"``). A trigger that fires on the sampled actions but
 not on the deterministic ones is the policy's exploration noise, not a failure of what it learned.
+The sampled actions are also measured under each older operator version
+(:data:`share_rl_envs.hil.operators.CORRECTIVE_OPERATOR_VERSIONS`): what its change was worth.
 
     python -m benchmarks.intervention_triggers [--run-root runs/table1_v3] [--profile paper] [--episodes 30]
 
-Writes ``benchmarks/results/intervention_triggers.json``, one record per (run, mode): ``row``, ``seed``,
-``profile``, ``env_id``, ``mode``, ``episodes``, ``steps``, ``intervention_rate`` (operator-driven share
+Writes ``benchmarks/results/intervention_triggers.json``, one record per (run, operator, mode): ``row``,
+``seed``, ``profile``, ``env_id``, ``operator`` (the version measured with), ``trained_with_operator``, ``mode``, ``episodes``, ``steps``, ``intervention_rate`` (operator-driven share
 of steps), ``corrections_per_episode``, ``triggers`` (trigger -> corrections), ``trigger_steps``
-(trigger -> operator-driven steps), ``endings`` (how corrections ended -> count), ``mean_correction_steps``,
+(trigger -> operator-driven steps), ``endings`` (how corrections ended -> count), ``phases`` and
+``phase_steps`` (corrections and their steps by where the plug was when they started: ``approach``, above
+the slot, or ``in_slot``, 0.5 mm or more into it), ``mean_correction_steps``,
 ``first_correction_step`` (mean episode step of an episode's first correction), ``success_rate``,
 ``mean_episode_steps``, ``training_intervention_rate`` (the run's last training window, for
 comparison) and ``train_git_revs``.
@@ -29,37 +33,49 @@ from pathlib import Path
 import numpy as np
 
 from share_rl.harness.configs import get_profile, get_row
-from share_rl.harness.train import RUN_ROOT, run_dir, run_settings
+from share_rl.harness.train import RUN_ROOT, record_operator_version, run_dir, run_settings
 from share_rl.results import RESULTS_DIR, write_results
 from share_rl_algos.baselines import baseline_class, make_env
-from share_rl_envs.hil import InterventionWrapper
-from share_rl_envs.hil.operators import TRIGGERS
+from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
+from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_KWARGS, CORRECTIVE_OPERATOR_VERSION, TRIGGERS
 
 ROW = "SHaRe-RL"
 MODES = ("stochastic", "deterministic")
+#: (operator version, mode) pairs measured per run: the newest operator both ways, and the sampled actions
+#: under every older version (what the committed runs trained under).
+ARMS = [(CORRECTIVE_OPERATOR_VERSION, m) for m in MODES] + [
+    (v, "stochastic") for v in sorted(CORRECTIVE_OPERATOR_KWARGS, reverse=True) if v != CORRECTIVE_OPERATOR_VERSION]
+#: Where the plug is when a correction starts: above the slot's top face, or this deep in it (m).
+PHASES = ("approach", "in_slot")
+IN_SLOT_DEPTH = 0.5e-3
 #: Episode seeds of this benchmark start here (+ 1000 * run seed): none of a run's training resets.
 SEED_BASE = 50_000
 
 
-def _operator(env):
+def _intervention_wrapper(env) -> InterventionWrapper:
     layer = env
     while not isinstance(layer, InterventionWrapper):
         if not hasattr(layer, "env"):
             raise TypeError("the training env has no InterventionWrapper: does the row train with interventions?")
         layer = layer.env
-    return layer.operator
+    return layer
+
+
+def _operator(env):
+    return _intervention_wrapper(env).operator
 
 
 def run_mode(model, env, mode: str, episodes: int, seed: int) -> dict:
     """``episodes`` training episodes of ``model`` under the corrective operator; the trigger statistics."""
     operator = _operator(env)
     steps = driven = successes = 0
-    triggers, trigger_steps, endings = Counter(), Counter(), Counter()
+    triggers, trigger_steps, endings, phases, phase_steps = Counter(), Counter(), Counter(), Counter(), Counter()
     lengths, firsts, episode_steps = [], [], []
     for i in range(episodes):
         obs, _ = env.reset(seed=SEED_BASE + 1000 * seed + i)
-        done, n = False, 0
+        done, n, depths = False, 0, []
         while not done:
+            depths.append(-float(env.unwrapped.sim.tcp_pose6()[2]))  # before the step: the pose the trigger saw
             action, _ = model.predict(obs, deterministic=(mode == "deterministic"))
             obs, _, terminated, truncated, info = env.step(action)
             n += 1
@@ -73,12 +89,16 @@ def run_mode(model, env, mode: str, episodes: int, seed: int) -> dict:
             trigger_steps[c["trigger"]] += c["steps"]
             endings[str(c["ended"])] += 1  # "None": still running when the episode ended
             lengths.append(c["steps"])
+            phase = "in_slot" if depths[c["start"]] >= IN_SLOT_DEPTH else "approach"
+            phases[phase] += 1
+            phase_steps[phase] += c["steps"]
         if operator.corrections:
             firsts.append(operator.corrections[0]["start"])
     return {"mode": mode, "episodes": episodes, "steps": steps, "intervention_rate": driven / steps,
             "corrections_per_episode": sum(triggers.values()) / episodes,
             "triggers": {t: triggers[t] for t in TRIGGERS}, "trigger_steps": {t: trigger_steps[t] for t in TRIGGERS},
             "endings": dict(sorted(endings.items())),
+            "phases": {p: phases[p] for p in PHASES}, "phase_steps": {p: phase_steps[p] for p in PHASES},
             "mean_correction_steps": float(np.mean(lengths)) if lengths else None,
             "first_correction_step": float(np.mean(firsts)) if firsts else None,
             "success_rate": successes / episodes, "mean_episode_steps": float(np.mean(episode_steps))}
@@ -92,13 +112,16 @@ def measure_run(folder: Path, episodes: int) -> list[dict]:
                    interventions=cfg.interventions, image_shifts=cfg.image_shifts, version=version)
     base = {"row": record["row"], "seed": record["seed"], "profile": record["profile"], "env_id": record["env_id"],
             "training_intervention_rate": record.get("final_intervention_rate"),
+            "trained_with_operator": record_operator_version(record),
             "train_git_revs": record.get("train_git_revs")}
     out = []
-    for mode in MODES:
-        stats = run_mode(model, env, mode, episodes, record["seed"])
-        print(f"[{record['row']} s{record['seed']}] {mode}: interventions {stats['intervention_rate']:.2f} of steps, "
+    wrapper = _intervention_wrapper(env)
+    for operator, mode in ARMS:
+        wrapper.operator = ScriptedOperator("corrective", seed=record["seed"], **CORRECTIVE_OPERATOR_KWARGS[operator])
+        stats = {"operator": operator, **run_mode(model, env, mode, episodes, record["seed"])}
+        print(f"[{record['row']} s{record['seed']}] operator v{operator}, {mode}: interventions {stats['intervention_rate']:.2f} of steps, "
               f"{stats['corrections_per_episode']:.2f} corrections/episode {stats['triggers']}, "
-              f"endings {stats['endings']}, success {100 * stats['success_rate']:.0f} %", flush=True)
+              f"endings {stats['endings']}, phases {stats['phases']}, success {100 * stats['success_rate']:.0f} %", flush=True)
         out.append({**base, **stats})
     env.close()
     return out

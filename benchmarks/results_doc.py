@@ -143,6 +143,14 @@ def env_versions(records: Iterable[dict]) -> str:
 PAPER_CYCLE_TIME_VERSION = 2
 
 
+def operator_versions(records: Iterable[dict]) -> str:
+    """``corrective operator v1, v2 (mixed); `` for the records that name one (rows with interventions), else ``""``."""
+    found = sorted({r["operator"] for r in records if r.get("operator") is not None})
+    if not found:
+        return ""
+    return f"corrective operator {', '.join(f'v{v}' for v in found)}{' (mixed)' if len(found) > 1 else ''}; "
+
+
 def version_of(env_id: str | None) -> int | None:
     """The ``-vN`` number of an env id (``None`` for a missing or unversioned id)."""
     if not env_id or "-v" not in env_id:
@@ -225,7 +233,7 @@ def section_table1(results_dir: Path) -> list[str]:
         seeds = sorted({r["seed"] for r in records})
         lines += [f"### Profile `{profile}`", "",
                   f"{budget(records)} env steps per learner; seeds {listed(seeds)}; envs {env_versions(records)}; "
-                  f"trained from commits: {train_revs(records)}.", ""]
+                  f"{operator_versions(records)}trained from commits: {train_revs(records)}.", ""]
         lines += old_cycle_time_note(records)
         lines += md_table(TABLE1_HEADER, table1_rows(records, paper, rows_cfg))
         for filename, alt in ((f"table1_curves_{profile}.png", "learning curves"),

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from share_rl.harness.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, get_row
-from share_rl.harness.train import LEGACY_ENCODER, RUN_ROOT, record_env_version, run_dir
+from share_rl.harness.train import LEGACY_ENCODER, RUN_ROOT, record_env_version, record_operator_version, run_dir
 from share_rl.results import RESULTS_DIR, merge_results, same_runs
 from share_rl.stats import bootstrap_ci
 from share_rl_envs.primitives import MPNet
@@ -188,7 +188,7 @@ def checkouts_line(records: list[dict]) -> str:
 
 
 def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozenset({"v1"}),
-             checkouts: str = "") -> str:
+             checkouts: str = "", operators: set[int] = frozenset()) -> str:
     prof = get_profile(profile)
     tick = lambda b: "✓" if b else "✗"  # noqa: E731
     notes = "".join(f" ({VERSION_NOTES[v]})" for v in sorted(versions) if v in VERSION_NOTES)
@@ -198,6 +198,10 @@ def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozense
              "",
              f"Envs: {', '.join(sorted(versions))}{notes}."
              + (" **Mixed env versions: rerun the older rows.**" if len(versions) > 1 else ""),
+             *(["", f"Corrective operator versions: {', '.join(map(str, sorted(operators)))} "
+                    "(share_rl_envs.hil.operators.CORRECTIVE_OPERATOR_VERSIONS)"
+                    + (". **Mixed: the rows with interventions were corrected differently.**"
+                       if len(operators) > 1 else ".")] if operators else []),
              *(["", checkouts] if checkouts else []),
              "",
              "| Method | Success [%] | Time [s] | Time of successes [s] | Paper success [%] | Paper time [s] | "
@@ -221,9 +225,9 @@ def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozense
 
 
 def table1_record(result: dict) -> dict:
-    """A run's ``table1.json`` record: :data:`RECORD_FIELDS` and the training intervention rate per
-    evaluation window, ``intervention_curve`` ``[[env_steps, rate], ...]`` (empty for the evaluated-only rows)."""
-    return {**{k: result.get(k) for k in RECORD_FIELDS},
+    """A run's ``table1.json`` record: :data:`RECORD_FIELDS`, the version of the corrective operator that
+    trained it (``None`` without interventions) and the training intervention rate per evaluation window, ``intervention_curve`` ``[[env_steps, rate], ...]`` (empty for the evaluated-only rows)."""
+    return {**{k: result.get(k) for k in RECORD_FIELDS}, "operator": record_operator_version(result),
             "intervention_curve": [[h["env_steps"], h["intervention_rate"]] for h in result.get("curve") or []
                                    if h.get("intervention_rate") is not None]}
 
@@ -238,7 +242,8 @@ def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_D
     for p in PROFILES:
         rs = [r for r in records if r.get("profile") == p]
         if rs:
-            sections[p] = markdown(p, summarize(rs), {env_version(r) for r in rs}, checkouts_line(rs))
+            sections[p] = markdown(p, summarize(rs), {env_version(r) for r in rs}, checkouts_line(rs),
+                                   {r["operator"] for r in rs if r.get("operator") is not None})
     header = ("# Table 1 in simulation\n\nRegenerate with `share-rl table1 --profile <profile> --collect`. "
               "Paper columns: the SHaRe-RL paper's Table 1 (real robot, 3 h budget). Time: cycle time from the "
               "start of the rollout, approach included, until success or the timeout (paper definition). In our "

@@ -48,6 +48,7 @@ from share_rl.harness.configs import (PROFILES, ROWS, Profile, RowConfig, algori
 from share_rl.harness.evaluation import controller_policy, evaluate, model_policy
 from share_rl.harness.logs import STEP_KEY, resumable_logger
 from share_rl.results import git_rev
+from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_VERSION
 from share_rl_envs.primitives import MPNet
 from share_rl_algos.baselines import BASELINES, baseline_class, env_id, make_baseline, make_env
 from share_rl_algos.common.callbacks import (CheckpointCallback, TaskMetricsCallback, TrainingInterrupted,
@@ -129,9 +130,12 @@ def _flush_log(model: BaseAlgorithm) -> None:
 
 def run_inputs(cfg: RowConfig) -> dict:
     """What a row's model sees that its defaults could change under a run: the env id, the algorithm settings
-    the row asks for (its learner's defaults and ``algo_kwargs``), and with vision the frozen encoder's
-    weights and the image shifts (kept in the checkpoint, checked on ``--resume``)."""
+    the row asks for (its learner's defaults and ``algo_kwargs``), with interventions the corrective
+    operator's version (:data:`~share_rl_envs.hil.operators.CORRECTIVE_OPERATOR_VERSIONS`), and with vision
+    the frozen encoder's weights and the image shifts (kept in the checkpoint, checked on ``--resume``)."""
     inputs = {"env_id": env_id(cfg.learner, "handd"), "algorithm": algorithm_settings(cfg)}
+    if cfg.interventions:
+        inputs["operator"] = CORRECTIVE_OPERATOR_VERSION
     if cfg.vision:
         inputs.update(encoder=DEFAULT_WEIGHTS[-1], image_shifts=cfg.image_shifts)
     return inputs
@@ -162,6 +166,8 @@ def _check_resumable(cfg: RowConfig, folder: Path, inputs: dict, restart_hint: s
         return  # resume() names what is wrong with the checkpoint
     if stored is None:  # saved before inputs were recorded: the encoder and image shifts of that time
         stored = {"encoder": LEGACY_ENCODER, "image_shifts": 0} if cfg.vision else {}
+    if "operator" in inputs:
+        stored.setdefault("operator", 1)  # saved before the operator was versioned: corrected by its first version
     # an input the checkpoint predates (e.g. "algorithm") is not checked: what it trained with is unknown
     inputs = {k: v for k, v in inputs.items() if k in stored}
     changed = {k: (stored.get(k), v) for k, v in inputs.items() if stored.get(k) != v}
@@ -309,6 +315,14 @@ LEGACY_ENCODER = "resnet10_handd.pt"
 def record_env_version(record: dict) -> int:
     """The env version a run record's ``env_id`` names (``ShareRL/...-v2`` -> 2); records without one predate v1."""
     return int(str(record.get("env_id") or "-v0").rsplit("-v", 1)[-1])
+
+
+def record_operator_version(record: dict) -> int | None:
+    """The corrective operator's version that trained a run (``record``: its ``result.json``); ``None`` for a
+    run without interventions; runs from before the operator was versioned were corrected by version 1."""
+    if not record.get("config", {}).get("interventions", False):
+        return None
+    return (record.get("inputs") or {}).get("operator", 1)
 
 
 def run_settings(cfg: RowConfig, record: dict) -> tuple[RowConfig, object, int]:

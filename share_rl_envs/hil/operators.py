@@ -116,6 +116,18 @@ class HumanTraits:
         return self._delay.popleft()
 
 
+#: The corrective operator's published behaviours, oldest first: number -> what changed. A training run
+#: records the number it was corrected by (``share_rl.harness.train.run_inputs``), so runs under different
+#: operators are told apart and a checkpoint is not resumed under another one.
+CORRECTIVE_OPERATOR_VERSIONS = {
+    1: "the operator until 2026-12-15 (its earlier changes were not versioned): the drift window reached back "
+       "across a correction, so the drift that had led to a correction could trigger the next one after the hand-back",
+    2: "the drift window starts again at a hand-back (only drift since then counts)",
+}
+CORRECTIVE_OPERATOR_VERSION = max(CORRECTIVE_OPERATOR_VERSIONS)
+#: The :class:`ScriptedOperator` keywords that give each version's behaviour (empty for the newest).
+CORRECTIVE_OPERATOR_KWARGS = {1: {"drift_restarts_at_handback": False}, 2: {}}
+
 #: Why a corrective operator takes over (see :class:`ScriptedOperator`).
 TRIGGERS = ("drift", "workspace", "jam", "no_progress", "hover")
 #: Steps over which the operator judges how fast the plug moves (0.2 s; one step is too short to tell a
@@ -185,7 +197,9 @@ class ScriptedOperator:
     them (the progress a correction made is not the policy's), the steps before and after a
     correction are joined. So a policy that still does nothing after a hand-back is taken over
     again as soon as the cooldown allows, while one that moves on from the corrected pose (in AMP
-    envs the plug then slides into the slot: progress) is left alone. A trigger is acted on
+    envs the plug then slides into the slot: progress) is left alone. The drift window alone starts
+    again at a hand-back: the drift that led to a correction was acted on, and a policy that drives
+    well from the corrected pose is not taken over again for it. A trigger is acted on
     ``reaction_steps`` (2 = 0.2 s) later - the policy keeps driving meanwhile - and the persona's
     ``reaction_delay_steps`` (1) then delays its commands, so the first correcting command reaches
     the robot ~0.3 s after the failure shows.
@@ -245,6 +259,8 @@ class ScriptedOperator:
     :param min_correction_steps: shortest correction, steps.
     :param max_correction_steps: longest correction in AMP envs, steps.
     :param cooldown_steps: steps after a hand-back before the operator may take over again.
+    :param drift_restarts_at_handback: the drift window starts again at a hand-back (``False``: it reaches
+        back across the correction, version 1's behaviour; see :data:`CORRECTIVE_OPERATOR_VERSIONS`).
     """
 
     def __init__(self, mode: str = "expert", persona: HumanPersona | None = None, seed: int | None = None, *,
@@ -253,7 +269,8 @@ class ScriptedOperator:
                  no_progress_steps: int = 30, hover_steps: int = 15, progress_fraction: float = 0.25, min_progress: float = 0.2e-3,
                  max_progress: float = 1e-3, depth_progress: float = 0.5e-3, contact_force: float = 0.5,
                  handback_lateral: float = 0.3e-3, handback_yaw: float = np.radians(0.5), handback_depth: float = 1e-3,
-                 min_correction_steps: int = 3, max_correction_steps: int = 20, cooldown_steps: int = 5) -> None:
+                 min_correction_steps: int = 3, max_correction_steps: int = 20, cooldown_steps: int = 5,
+                 drift_restarts_at_handback: bool = True) -> None:
         if mode not in MODES:
             raise ValueError(f"unknown operator mode {mode!r}; valid: {MODES}")
         self.mode = mode
@@ -270,6 +287,7 @@ class ScriptedOperator:
         self.handback_depth = float(handback_depth)
         self.min_correction_steps, self.max_correction_steps = int(min_correction_steps), int(max_correction_steps)
         self.cooldown_steps = int(cooldown_steps)
+        self.drift_restarts_at_handback = bool(drift_restarts_at_handback)
         self.trigger_counts: dict[str, int] = dict.fromkeys(TRIGGERS, 0)
         self._human = HumanTraits(self.persona, seed)
         self.reset(None)
@@ -285,6 +303,7 @@ class ScriptedOperator:
         self._seen: deque = deque(maxlen=max(self.drift_steps, self.jam_steps, self.no_progress_steps,
                                              self.hover_steps) + 1)
         self._last_error = self._last_depth = 0.0
+        self._since_handback = 0  # samples in ``_seen`` since the last hand-back (all of them before the first)
         self._positions: deque = deque(maxlen=_MOTION_STEPS + 1)
         self._operator_drove = False
         self.corrections: list[dict] = []
@@ -308,6 +327,7 @@ class ScriptedOperator:
         else:
             own_error = last.own_error + error - self._last_error
             own_depth = last.own_depth + depth - self._last_depth
+        self._since_handback = 1 if self._operator_drove else self._since_handback + 1
         self._last_error, self._last_depth, self._operator_drove = error, depth, False
         self._seen.append(_Seen(error, own_error, own_depth, contact))
 
@@ -339,7 +359,10 @@ class ScriptedOperator:
         if self._cooldown > 0:
             return None
         now = self._seen[-1]
-        recent = list(self._seen)[-self.drift_steps - 1:]
+        # the drift that led to the last correction was acted on: only drift since the hand-back counts
+        window = min(self.drift_steps + 1, self._since_handback) if self.drift_restarts_at_handback \
+            else self.drift_steps + 1
+        recent = list(self._seen)[-window:]
         if now.own_error - min(s.own_error for s in recent) > self.drift_threshold:
             return "drift"
         window = self._window(self.jam_steps)

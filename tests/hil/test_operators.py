@@ -13,7 +13,7 @@ import pytest
 
 import share_rl_envs  # noqa: F401
 from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
-from share_rl_envs.hil.operators import TRIGGERS, HumanPersona, HumanTraits
+from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_KWARGS, TRIGGERS, HumanPersona, HumanTraits
 from share_rl_envs.registration import env_id
 from share_rl_envs.tasks.oracles import AMPOracle
 
@@ -206,3 +206,26 @@ def test_human_traits_reseed_and_drop_pending() -> None:
     assert all(np.array_equal(a, b) for a, b in zip(first, _traits_out(persona, 30, seed=3)))
     human.drop_pending()
     assert not human(np.ones(6)).any(), "a command still on its way is dropped when someone takes over"
+
+
+def test_a_drift_that_was_corrected_is_not_held_against_the_policy_again() -> None:
+    """Drift away along x until taken over, then drive like the oracle: one correction per episode. The
+    drift before the takeover was acted on; after the hand-back only new drift counts."""
+
+    def drifts_once(env, obs, rng, t):
+        if env.operator.corrections:  # taken over (or handed back): behave from now on
+            return _oracle(env, obs, rng, t)
+        if t < 5:
+            return _oracle(env, obs, rng, t)
+        action = np.zeros(3, dtype=np.float32)
+        action[0] = np.sign(env.unwrapped.sim.tcp_pose6()[0] or 1.0)
+        return action
+
+    episodes = _rollouts(_env(), drifts_once, seeds=range(5))
+    _report("drift once, then oracle", episodes)
+    assert all(e["corrections"][0]["trigger"] == "drift" for e in episodes)
+    assert [len(e["corrections"]) for e in episodes] == [1] * len(episodes)
+    # version 1 held the corrected drift against the policy again after the hand-back
+    old = _rollouts(_env(**CORRECTIVE_OPERATOR_KWARGS[1]), drifts_once, seeds=range(5))
+    _report("the same under operator version 1", old)
+    assert sum(len(e["corrections"]) > 1 for e in old) >= 3

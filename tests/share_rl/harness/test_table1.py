@@ -11,6 +11,7 @@ import pytest
 from share_rl.harness import table1, train
 from share_rl.harness.evaluation import evaluate
 from share_rl_algos.baselines import make_env
+from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_VERSION
 from share_rl_envs.registration import env_id
 from share_rl.harness.configs import (CYCLE_TIME_VARIANTS, DEFAULT_IMAGE_SHIFTS, PAPER_TABLE1, PROFILES, ROWS, TEMPERATURE_VARIANTS, VARIANTS,
                                Profile, changes_from_base, get_row, settings)
@@ -222,7 +223,8 @@ def test_a_run_is_not_resumed_on_other_inputs_and_is_reevaluated_on_its_own(tmp_
     folder = train.run_dir("SHaRe-RL_no-vision", 0, "tiny", tmp_path)
     state = json.loads((folder / "state.json").read_text())
     asked = {"bc_coef": 1.0, "bc_q_filter": True, "ent_coef": "auto_0.01", "ent_coef_max": 0.2}
-    assert state["inputs"] == {"env_id": first["env_id"], "algorithm": asked}  # no vision: no encoder, no shifts
+    # no vision: no encoder, no shifts; interventions: the operator's version
+    assert state["inputs"] == {"env_id": first["env_id"], "algorithm": asked, "operator": CORRECTIVE_OPERATOR_VERSION}
     trained = first["algorithm"]  # what the model trained with, the preset resolved
     assert (trained["ent_coef"], trained["ent_coef_max"], trained["gamma"], trained["gradient_steps"]) == \
         ("auto_0.01", 0.2, 0.99, 3)
@@ -233,9 +235,18 @@ def test_a_run_is_not_resumed_on_other_inputs_and_is_reevaluated_on_its_own(tmp_
     (folder / "state.json").write_text(json.dumps({**state, "inputs": fixed}))
     with pytest.raises(ValueError, match=r"cannot be resumed.*algorithm: trained with .*'ent_coef': 0.01"):
         train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1, resume=True)
-    # a checkpoint from before the algorithm settings were recorded is resumed on what it does record
+    # a checkpoint from before the algorithm settings were recorded is resumed on what it does record ...
+    now = train.run_inputs(get_row("SHaRe-RL_no-vision"))
+    (folder / "state.json").write_text(json.dumps(
+        {**state, "inputs": {"env_id": first["env_id"], "operator": CORRECTIVE_OPERATOR_VERSION}}))
+    train._check_resumable(get_row("SHaRe-RL_no-vision"), folder, now, "")
+    # ... but one from before the operator was versioned was corrected by its first version
     (folder / "state.json").write_text(json.dumps({**state, "inputs": {"env_id": first["env_id"]}}))
-    train._check_resumable(get_row("SHaRe-RL_no-vision"), folder, train.run_inputs(get_row("SHaRe-RL_no-vision")), "")
+    with pytest.raises(ValueError, match=rf"operator: trained with 1, now {CORRECTIVE_OPERATOR_VERSION}"):
+        train._check_resumable(get_row("SHaRe-RL_no-vision"), folder, now, "")
+    assert train.record_operator_version(first) == CORRECTIVE_OPERATOR_VERSION
+    assert train.record_operator_version({"config": {"interventions": True}}) == 1  # predates the field
+    assert train.record_operator_version({"config": {"interventions": False}}) is None
     # a finished run of an older env version is evaluated on that version
     record = json.loads((folder / "result.json").read_text())
     old = {**record, "env_id": "ShareRL/HanDD-AMP-v2", "config": {**record["config"], "image_shifts": 0}}
@@ -262,3 +273,18 @@ def test_an_arms_collect_replaces_only_the_runs_it_collected(tmp_path):
     with pytest.raises(SystemExit):  # nothing collected: an error, the file untouched
         table1.merge_arm_records("arms", argparse.ArgumentParser(), args, [])
     assert len(stored_records(tmp_path / "arms.json")) == 3
+
+
+def test_a_section_names_the_operator_versions_and_flags_a_mix(tmp_path):
+    run = {"seed": 0, "profile": "tiny", "success_rate": 1.0, "cycle_time_s": 9.0, "cycle_time_success_s": 9.0,
+           "env_steps": 0, "wall_time_s": 1.0, "env_id": "ShareRL/HanDD-AMP-v3"}
+    corrected = lambda row, version: {**run, "row": row, "config": {"interventions": True},  # noqa: E731
+                                      "inputs": {"operator": version}}
+    table1.write_table("tiny", [corrected("SHaRe-RL_no-vision", 2), {**run, "row": "Human"}], tmp_path)
+    text = (tmp_path / "table1.md").read_text()
+    assert "Corrective operator versions: 2 (" in text and "Mixed: the rows" not in text
+    records = json.loads((tmp_path / "table1.json").read_text())["records"]
+    assert {r["row"]: r["operator"] for r in records} == {"SHaRe-RL_no-vision": 2, "Human": None}
+    table1.write_table("tiny", [corrected("SHaRe-BC", 1)], tmp_path)  # the no-vision record stays
+    assert "Corrective operator versions: 1, 2 (" in (tmp_path / "table1.md").read_text()
+    assert "Mixed: the rows with interventions" in (tmp_path / "table1.md").read_text()

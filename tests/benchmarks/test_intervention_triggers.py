@@ -1,0 +1,34 @@
+import numpy as np
+import pytest
+
+from benchmarks import intervention_triggers
+from share_rl_algos.baselines import make_env
+
+
+class DoNothing:
+    """A policy that commands no motion on its axes: it fails, so the operator corrects it."""
+
+    def __init__(self, env):
+        self.shape = env.action_space.shape
+
+    def predict(self, obs, deterministic=False):
+        return np.zeros(self.shape, dtype=np.float32), None
+
+
+def test_counts_add_up_and_a_failing_policy_is_corrected():
+    env = make_env("SHaRe-RL", vision=False, training=True, seed=0)
+    stats = intervention_triggers.run_mode(DoNothing(env), env, "deterministic", episodes=2, seed=0)
+    driven = round(stats["intervention_rate"] * stats["steps"])
+    assert driven > 0 and stats["corrections_per_episode"] >= 1
+    # every operator-driven step belongs to one correction, and every correction to one trigger
+    assert sum(stats["trigger_steps"].values()) == driven
+    assert sum(stats["triggers"].values()) == sum(stats["endings"].values()) == 2 * stats["corrections_per_episode"]
+    assert sum(stats["phases"].values()) == sum(stats["triggers"].values())
+    assert sum(stats["phase_steps"].values()) == driven
+    assert stats["steps"] == pytest.approx(2 * stats["mean_episode_steps"])
+
+
+def test_a_row_without_interventions_is_named():
+    env = make_env("SHaRe-RL", vision=False, training=True, seed=0, interventions=False)
+    with pytest.raises(TypeError, match="InterventionWrapper"):
+        intervention_triggers.run_mode(DoNothing(env), env, "deterministic", episodes=1, seed=0)

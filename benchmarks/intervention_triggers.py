@@ -19,7 +19,9 @@ of steps), ``corrections_per_episode``, ``triggers`` (trigger -> corrections), `
 ``phase_steps`` (corrections and their steps by where the plug was when they started: ``approach``, above
 the slot, or ``in_slot``, 0.5 mm or more into it), ``mean_correction_steps``,
 ``first_correction_step`` (mean episode step of an episode's first correction), ``success_rate``,
-``mean_episode_steps``, ``training_intervention_rate`` (the run's last training window, for
+``mean_episode_steps``, ``policy_spread`` (per learned axis, over the steps the policy drove: the share
+whose pre-squash Gaussian has a standard deviation above 1, and on those the median |mean| and the mean
+chance that a sample has the wrong sign), ``training_intervention_rate`` (the run's last training window, for
 comparison) and ``train_git_revs``.
 """
 
@@ -27,10 +29,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
+import torch as th
 
 from share_rl.harness.configs import get_profile, get_row
 from share_rl.harness.train import RUN_ROOT, record_operator_version, run_dir, run_settings
@@ -48,6 +52,9 @@ ARMS = [(CORRECTIVE_OPERATOR_VERSION, m) for m in MODES] + [
 #: Where the plug is when a correction starts: above the slot's top face, or this deep in it (m).
 PHASES = ("approach", "in_slot")
 IN_SLOT_DEPTH = 0.5e-3
+#: A pre-squash standard deviation above this makes the policy's command on an axis close to a coin toss
+#: between the limits once its mean is saturated.
+WIDE_STD = 1.0
 #: Episode seeds of this benchmark start here (+ 1000 * run seed): none of a run's training resets.
 SEED_BASE = 50_000
 
@@ -65,9 +72,35 @@ def _operator(env):
     return _intervention_wrapper(env).operator
 
 
+def _gaussian(model, obs) -> tuple[np.ndarray, np.ndarray] | None:
+    """The pre-squash mean and standard deviation of a SAC-family actor at ``obs`` (``None`` for other models)."""
+    actor = getattr(model, "actor", None)
+    if not hasattr(actor, "get_action_dist_params"):
+        return None
+    with th.no_grad():
+        mean, log_std, _ = actor.get_action_dist_params(model.policy.obs_to_tensor(obs)[0])
+    return mean.numpy()[0], log_std.exp().numpy()[0]
+
+
+def spread_stats(means: np.ndarray, stds: np.ndarray, axes: tuple[str, ...]) -> dict:
+    """Per learned axis, over the steps the policy drove: the share with a pre-squash std above
+    :data:`WIDE_STD`, and on those the median |mean| and the mean chance that a sample's sign is the
+    opposite of the mean's (Gaussian, so the same after the tanh)."""
+    out = {}
+    for i, axis in enumerate(axes):
+        wide = stds[:, i] > WIDE_STD
+        flip = np.array([0.5 * math.erfc(abs(m) / (sd * math.sqrt(2.0))) for m, sd in zip(means[wide, i], stds[wide, i])])
+        out[axis] = {"wide_share": float(wide.mean()),
+                     "median_abs_mean_when_wide": float(np.median(np.abs(means[wide, i]))) if wide.any() else None,
+                     "wrong_sign_probability_when_wide": float(flip.mean()) if wide.any() else None}
+    return out
+
+
 def run_mode(model, env, mode: str, episodes: int, seed: int) -> dict:
     """``episodes`` training episodes of ``model`` under the corrective operator; the trigger statistics."""
+    th.manual_seed(SEED_BASE + seed)  # the sampled actions, reproducibly
     operator = _operator(env)
+    gaussians = []
     steps = driven = successes = 0
     triggers, trigger_steps, endings, phases, phase_steps = Counter(), Counter(), Counter(), Counter(), Counter()
     lengths, firsts, episode_steps = [], [], []
@@ -76,10 +109,13 @@ def run_mode(model, env, mode: str, episodes: int, seed: int) -> dict:
         done, n, depths = False, 0, []
         while not done:
             depths.append(-float(env.unwrapped.sim.tcp_pose6()[2]))  # before the step: the pose the trigger saw
+            gaussian = _gaussian(model, obs)
             action, _ = model.predict(obs, deterministic=(mode == "deterministic"))
             obs, _, terminated, truncated, info = env.step(action)
             n += 1
             driven += int(info["intervention"])
+            if gaussian is not None and not info["intervention"]:
+                gaussians.append(gaussian)
             done = terminated or truncated
         steps += n
         episode_steps.append(n)
@@ -101,7 +137,9 @@ def run_mode(model, env, mode: str, episodes: int, seed: int) -> dict:
             "phases": {p: phases[p] for p in PHASES}, "phase_steps": {p: phase_steps[p] for p in PHASES},
             "mean_correction_steps": float(np.mean(lengths)) if lengths else None,
             "first_correction_step": float(np.mean(firsts)) if firsts else None,
-            "success_rate": successes / episodes, "mean_episode_steps": float(np.mean(episode_steps))}
+            "success_rate": successes / episodes, "mean_episode_steps": float(np.mean(episode_steps)),
+            "policy_spread": spread_stats(np.array([g[0] for g in gaussians]), np.array([g[1] for g in gaussians]),
+                                          env.unwrapped.action_spec.axes) if gaussians else None}
 
 
 def measure_run(folder: Path, episodes: int) -> list[dict]:
@@ -121,7 +159,7 @@ def measure_run(folder: Path, episodes: int) -> list[dict]:
         stats = {"operator": operator, **run_mode(model, env, mode, episodes, record["seed"])}
         print(f"[{record['row']} s{record['seed']}] operator v{operator}, {mode}: interventions {stats['intervention_rate']:.2f} of steps, "
               f"{stats['corrections_per_episode']:.2f} corrections/episode {stats['triggers']}, "
-              f"endings {stats['endings']}, phases {stats['phases']}, success {100 * stats['success_rate']:.0f} %", flush=True)
+              f"endings {stats['endings']}, phases {stats['phases']}, spread {stats['policy_spread']}, success {100 * stats['success_rate']:.0f} %", flush=True)
         out.append({**base, **stats})
     env.close()
     return out

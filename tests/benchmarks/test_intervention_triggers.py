@@ -32,3 +32,14 @@ def test_a_row_without_interventions_is_named():
     env = make_env("SHaRe-RL", vision=False, training=True, seed=0, interventions=False)
     with pytest.raises(TypeError, match="InterventionWrapper"):
         intervention_triggers.run_mode(DoNothing(env), env, "deterministic", episodes=1, seed=0)
+
+
+def test_spread_stats_against_the_gaussian():
+    means = np.array([[3.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    stds = np.array([[3.0, 0.1], [2.0, 0.1], [0.5, 0.1]])
+    spread = intervention_triggers.spread_stats(means, stds, ("x", "c"))
+    assert spread["x"]["wide_share"] == pytest.approx(2 / 3)
+    assert spread["x"]["median_abs_mean_when_wide"] == pytest.approx(1.5)
+    # P(N(3, 3) < 0) = Phi(-1) = 0.1587; P(N(0, 2) < 0) = 0.5
+    assert spread["x"]["wrong_sign_probability_when_wide"] == pytest.approx((0.158655 + 0.5) / 2, abs=1e-5)
+    assert spread["c"] == {"wide_share": 0.0, "median_abs_mean_when_wide": None, "wrong_sign_probability_when_wide": None}

@@ -420,6 +420,36 @@ def section_interventions(results_dir: Path) -> list[str]:
             + figures)
 
 
+def section_intervention_triggers(results_dir: Path) -> list[str]:
+    title = "What triggers the corrections of a trained policy"
+    if not (results_dir / "intervention_triggers.json").is_file():
+        return absent(title, "intervention_triggers", "python -m benchmarks.intervention_triggers")
+    data = load("intervention_triggers", results_dir)
+    rows = []
+    for r in sorted(data["records"], key=lambda r: (r["row"], r["seed"], -r["operator"], r["mode"] != "stochastic")):
+        spread = (r.get("policy_spread") or {}).get("x") or {}
+        rows.append([r["row"], r["seed"], f"v{r['trained_with_operator']}", f"v{r['operator']}", r["mode"],
+                     num(r["intervention_rate"], 2), num(r["corrections_per_episode"], 2),
+                     ", ".join(f"{t} {n}" for t, n in r["triggers"].items() if n) or "-",
+                     ", ".join(f"{k} {n}" for k, n in r["endings"].items()),
+                     ", ".join(f"{k} {n}" for k, n in r["phases"].items()),
+                     percent(spread.get("wide_share")), num(spread.get("median_abs_mean_when_wide"), 1),
+                     percent(spread.get("wrong_sign_probability_when_wide")),
+                     percent(r["success_rate"]), num(r.get("training_intervention_rate"), 2)])
+    return (["## " + title, "",
+             "The final policy of each finished SHaRe-RL run drives training episodes (its training env, the "
+             "corrective operator) with actions sampled as in training (stochastic) or its deterministic "
+             "action, under the newest operator and, with sampled actions, the older one. Rate: the share of "
+             "steps the operator drove. Phase: where the plug was when a correction started (above the slot, "
+             "or 0.5 mm or more into it). x spread: over the steps the policy drove, the share whose "
+             "pre-squash Gaussian on x has a standard deviation above 1, the absolute value of its mean there (median), "
+             "and the chance a sample has the wrong sign there. Last training rate: the run's last training "
+             "window.", "", source("intervention_triggers", data), ""]
+            + md_table(("Row", "Seed", "Trained under", "Operator", "Actions", "Rate", "Corrections / episode",
+                        "Triggers", "Endings", "Phase", "x: std > 1 [%]", "x: abs. mean there",
+                        "x: wrong sign there [%]", "Success [%]", "Last training rate"), rows))
+
+
 def section_throughput(results_dir: Path) -> list[str]:
     lines = ["## Throughput", "",
              "Measured on the machine named in each file (`machine`: CPU, cores); compare numbers only "
@@ -714,7 +744,7 @@ def section_faults(results_dir: Path) -> list[str]:
 
 
 SECTIONS = (section_table1, section_generalization, section_operators, section_collision, section_force_safety,
-            section_interventions, section_throughput, section_learning_speed,
+            section_interventions, section_intervention_triggers, section_throughput, section_learning_speed,
             section_encoder_probe, section_encoder_throughput, section_classifier, section_variants, section_cycle_time,
             section_temperature,
             section_policy_gain, section_mpnet_inference, section_quick_learning, section_faults)

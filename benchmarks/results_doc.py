@@ -145,7 +145,9 @@ PAPER_CYCLE_TIME_VERSION = 2
 
 def operator_versions(records: Iterable[dict]) -> str:
     """``corrective operator v1, v2 (mixed); `` for the records that name one (rows with interventions), else ``""``."""
-    found = sorted({r["operator"] for r in records if r.get("operator") is not None})
+    from share_rl.harness.table1 import operator_version
+
+    found = sorted({v for v in map(operator_version, records) if v is not None})
     if not found:
         return ""
     return f"corrective operator {', '.join(f'v{v}' for v in found)}{' (mixed)' if len(found) > 1 else ''}; "

@@ -161,6 +161,15 @@ def summarize(results: list[dict]) -> dict[str, dict]:
     return table
 
 
+def operator_version(record: dict) -> int | None:
+    """The corrective operator's version that trained a ``table1.json`` record's run (``None``: no
+    interventions); records from before the field were corrected by version 1."""
+    if "operator" in record:
+        return record["operator"]
+    cfg = ROWS.get(record["row"])
+    return 1 if cfg is not None and cfg.trains and cfg.interventions else None
+
+
 def env_version(record: dict) -> str:
     """``v1`` for a record of ``ShareRL/...-v1``; records without ``env_id`` predate it and are all v0."""
     return f"v{record_env_version(record)}"
@@ -243,7 +252,7 @@ def write_table(profile: str, results: list[dict], results_dir: Path = RESULTS_D
         rs = [r for r in records if r.get("profile") == p]
         if rs:
             sections[p] = markdown(p, summarize(rs), {env_version(r) for r in rs}, checkouts_line(rs),
-                                   {r["operator"] for r in rs if r.get("operator") is not None})
+                                   {v for v in map(operator_version, rs) if v is not None})
     header = ("# Table 1 in simulation\n\nRegenerate with `share-rl table1 --profile <profile> --collect`. "
               "Paper columns: the SHaRe-RL paper's Table 1 (real robot, 3 h budget). Time: cycle time from the "
               "start of the rollout, approach included, until success or the timeout (paper definition). In our "

@@ -288,3 +288,6 @@ def test_a_section_names_the_operator_versions_and_flags_a_mix(tmp_path):
     table1.write_table("tiny", [corrected("SHaRe-BC", 1)], tmp_path)  # the no-vision record stays
     assert "Corrective operator versions: 1, 2 (" in (tmp_path / "table1.md").read_text()
     assert "Mixed: the rows with interventions" in (tmp_path / "table1.md").read_text()
+    assert table1.operator_version({"row": "SHaRe-RL"}) == 1  # a record from before the field
+    assert table1.operator_version({"row": "SHaRe-RL_no-interventions"}) is None
+    assert table1.operator_version({"row": "Human"}) is None

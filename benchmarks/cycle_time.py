@@ -34,6 +34,7 @@ from share_rl.harness.configs import CYCLE_TIME_VARIANTS, changes_from_base, get
 from share_rl.harness.table1 import (arm_records, arms_parser, exit_if_failed, load_results, merge_arm_records,  # noqa: E402
                                     run_all)
 from share_rl.harness.figures import save_figure  # noqa: E402
+from share_rl.harness.train import record_operator_version  # noqa: E402
 from share_rl.stats import format_mean_ci  # noqa: E402
 
 PROFILE = "paper"
@@ -49,6 +50,7 @@ def record(result: dict, expert: dict[int, dict]) -> dict:
     human = expert.get(result["seed"], {})
     return {"variant": result["row"], "base": cfg.base, "changes": changes_from_base(cfg),
             **{k: result.get(k) for k in FIELDS},
+            "operator": record_operator_version(result),
             "expert_cycle_time_s": human.get("cycle_time_s"),
             "expert_cycle_time_success_s": human.get("cycle_time_success_s")}
 

@@ -12,6 +12,9 @@ The sampled actions are also measured under each older operator version
 
     python -m benchmarks.intervention_triggers [--run-root runs/table1_v3] [--profile paper] [--episodes 30]
 
+The committed file measured the SHaRe-RL v3 runs corrected by the unversioned operator, kept in
+``runs/table1_v3_operator1`` (``--run-root runs/table1_v3_operator1``).
+
 Writes ``benchmarks/results/intervention_triggers.json``, one record per (run, operator, mode): ``row``,
 ``seed``, ``profile``, ``env_id``, ``operator`` (the version measured with), ``trained_with_operator``, ``mode``, ``episodes``, ``steps``, ``intervention_rate`` (operator-driven share
 of steps), ``corrections_per_episode``, ``triggers`` (trigger -> corrections), ``trigger_steps``
@@ -72,6 +75,11 @@ def _operator(env):
     return _intervention_wrapper(env).operator
 
 
+def phase_of(depth: float) -> str:
+    """Where a plug ``depth`` m below the slot's top face is: ``approach`` (above it) or ``in_slot``."""
+    return "in_slot" if depth >= IN_SLOT_DEPTH else "approach"
+
+
 def _gaussian(model, obs) -> tuple[np.ndarray, np.ndarray] | None:
     """The pre-squash mean and standard deviation of a SAC-family actor at ``obs`` (``None`` for other models)."""
     actor = getattr(model, "actor", None)
@@ -125,7 +133,7 @@ def run_mode(model, env, mode: str, episodes: int, seed: int) -> dict:
             trigger_steps[c["trigger"]] += c["steps"]
             endings[str(c["ended"])] += 1  # "None": still running when the episode ended
             lengths.append(c["steps"])
-            phase = "in_slot" if depths[c["start"]] >= IN_SLOT_DEPTH else "approach"
+            phase = phase_of(depths[c["start"]])
             phases[phase] += 1
             phase_steps[phase] += c["steps"]
         if operator.corrections:

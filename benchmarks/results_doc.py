@@ -10,7 +10,7 @@ deterministic: records are sorted, floats have fixed formats and nothing depends
 
 Statistics: "mean [low, high]" is the mean over the seeds of a row with its 95 % percentile-bootstrap
 interval (``share_rl.stats``; exact for up to 10 seeds, zero width for one), followed by the per-seed
-values in brackets, in seed order.
+values in parentheses, in seed order.
 """
 
 from __future__ import annotations
@@ -144,13 +144,14 @@ PAPER_CYCLE_TIME_VERSION = 2
 
 
 def operator_versions(records: Iterable[dict]) -> str:
-    """``corrective operator v1, v2 (mixed); `` for the records that name one (rows with interventions), else ``""``."""
-    from share_rl.harness.table1 import operator_version
+    """``corrective operator v2, unversioned (v1 or older) (mixed); `` for the records of rows with
+    interventions, else ``""``."""
+    from share_rl.harness.table1 import operator_label, operator_version
 
-    found = sorted({v for v in map(operator_version, records) if v is not None})
+    found = sorted({operator_label(v) for v in map(operator_version, records) if v is not None})
     if not found:
         return ""
-    return f"corrective operator {', '.join(f'v{v}' for v in found)}{' (mixed)' if len(found) > 1 else ''}; "
+    return f"corrective operator {', '.join(found)}{' (mixed)' if len(found) > 1 else ''}; "
 
 
 def version_of(env_id: str | None) -> int | None:
@@ -223,7 +224,7 @@ def section_table1(results_dir: Path) -> list[str]:
     lines = ["## Table 1", "",
              "Each trained row is evaluated after training on 20 deterministic rollouts without "
              "interventions, on start poses no training episode used. Success: mean over seeds "
-             "[95 % bootstrap interval] (per seed in brackets). Time: cycle time from the start of the rollout (approach included) "
+             "[95 % bootstrap interval] (per seed in parentheses). Time: cycle time from the start of the rollout (approach included) "
              "until the success condition, or the horizon for a failed rollout, as in the paper (envs v2 "
              "and newer; see the note under a profile run on older envs). \"Time of successes\" averages "
              "successful rollouts only. Paper columns: the SHaRe-RL paper's Table 1 (real robot, 3 h budget). "
@@ -423,6 +424,8 @@ def section_interventions(results_dir: Path) -> list[str]:
 
 
 def section_intervention_triggers(results_dir: Path) -> list[str]:
+    from share_rl.harness.table1 import operator_label
+
     title = "What triggers the corrections of a trained policy"
     if not (results_dir / "intervention_triggers.json").is_file():
         return absent(title, "intervention_triggers", "python -m benchmarks.intervention_triggers")
@@ -430,7 +433,9 @@ def section_intervention_triggers(results_dir: Path) -> list[str]:
     rows = []
     for r in sorted(data["records"], key=lambda r: (r["row"], r["seed"], -r["operator"], r["mode"] != "stochastic")):
         spread = (r.get("policy_spread") or {}).get("x") or {}
-        rows.append([r["row"], r["seed"], f"v{r['trained_with_operator']}", f"v{r['operator']}", r["mode"],
+        trained = r.get("trained_with_operator")
+        rows.append([r["row"], r["seed"], "-" if trained is None else operator_label(trained), f"v{r['operator']}",
+                     r["mode"],
                      num(r["intervention_rate"], 2), num(r["corrections_per_episode"], 2),
                      ", ".join(f"{t} {n}" for t, n in r["triggers"].items() if n) or "-",
                      ", ".join(f"{k} {n}" for k, n in r["endings"].items()),

@@ -32,6 +32,7 @@ from share_rl.harness.configs import VARIANTS, get_row, settings  # noqa: E402
 from share_rl.harness.table1 import (arms_parser, exit_if_failed, load_results, merge_arm_records,  # noqa: E402
                                     run_all)
 from share_rl.harness.figures import save_figure  # noqa: E402
+from share_rl.harness.train import record_operator_version  # noqa: E402
 from share_rl.stats import bootstrap_ci, format_mean_ci  # noqa: E402
 from share_rl_algos.rlpd.presets import DEFAULT_PRESET  # noqa: E402
 
@@ -47,7 +48,7 @@ def record(result: dict) -> dict:
     return {"variant": result["row"], "preset": algo.get("preset", DEFAULT_PRESET),
             "image_shifts": result.get("config", {}).get("image_shifts", 0), "encoder": result.get("encoder"),
             "bc_q_filter": bool(algo.get("bc_q_filter", False)), "algorithm": result.get("algorithm"),
-            **{k: result.get(k) for k in FIELDS}}
+            **{k: result.get(k) for k in FIELDS}, "operator": record_operator_version(result)}
 
 
 def summary(records: list[dict]) -> str:

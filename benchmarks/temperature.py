@@ -38,7 +38,7 @@ from share_rl.harness.table1 import (arm_records, arms_parser, exit_if_failed, l
                                     run_all)
 from share_rl.harness.figures import save_figure  # noqa: E402
 from share_rl.stats import format_mean_ci  # noqa: E402
-from share_rl.harness.train import run_dir  # noqa: E402
+from share_rl.harness.train import record_operator_version, run_dir  # noqa: E402
 
 PROFILE = "paper"
 #: The fixed-temperature arms; each is compared with its base, the auto-tuned run.
@@ -74,6 +74,7 @@ def record(result: dict, run_root: Path) -> dict:
     curve = result.get("curve") or []
     return {"variant": result["row"], "base": cfg.base, "changes": changes_from_base(cfg),
             **{k: result.get(k) for k in FIELDS},
+            "operator": record_operator_version(result),
             "peak_success_rate": max((p["success_rate"] for p in curve), default=None),
             "training": training_trace(run_dir(result["row"], result["seed"], result["profile"], run_root)
                                        / "progress.csv")}

@@ -8,7 +8,7 @@ multiset of ``n`` draws with its multinomial weight), so the interval is exact a
 numbers; above that it is estimated from :data:`RESAMPLES` seeded resamples, so tables regenerate
 identically.
 
-Read the interval for what it is: with 2 seeds it is the range of the two values, and with few
+Read the interval for what it is: with 2 or 3 seeds it is the range of the values, and with few
 seeds the percentile bootstrap covers the true mean less often than its nominal 95 %.
 """
 
@@ -20,8 +20,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-#: Up to this many values the bootstrap distribution is enumerated (C(2n-1, n) multisets: 92 378 at 10).
-EXACT_MAX_SEEDS = 10
+#: Up to this many values the bootstrap distribution is enumerated (C(2n-1, n) multisets: 6435 at 8).
+EXACT_MAX_SEEDS = 8
 #: Resamples of the Monte-Carlo bootstrap above :data:`EXACT_MAX_SEEDS` values.
 RESAMPLES = 20_000
 
@@ -68,7 +68,8 @@ def bootstrap_ci(values: Sequence[float], confidence: float = 0.95, seed: int = 
         rng = np.random.default_rng(seed)
         means = v[rng.integers(0, len(v), size=(RESAMPLES, len(v)))].mean(axis=1)
         weights = np.ones(RESAMPLES)
-    return _weighted_quantile(means, weights, tail), _weighted_quantile(means, weights, 1.0 - tail)
+    # the upper end mirrors the lower one: a top value holding exactly ``tail`` of the weight is kept
+    return _weighted_quantile(means, weights, tail), -_weighted_quantile(-means, weights, tail)
 
 
 def mean_ci(values: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:

@@ -57,6 +57,7 @@ def make_env(name: str, vision: bool = True, connector: str = "handd", training:
     :param version: the env version (``None`` = the newest; a finished run's own, to evaluate it again).
     """
     from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
+    from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_KWARGS, CORRECTIVE_OPERATOR_VERSION
 
     spec = _spec(name)
     if interventions is None:
@@ -64,7 +65,9 @@ def make_env(name: str, vision: bool = True, connector: str = "handd", training:
     env = gym.make(f"share_rl_envs:{env_id(name, connector, version)}", vision=vision, reward=spec["reward"],
                    **env_kwargs)
     if training and interventions:
-        env = InterventionWrapper(env, ScriptedOperator("corrective", seed=seed))
+        # the version a run records (share_rl.harness.train.run_inputs) is the one that corrects it
+        env = InterventionWrapper(env, ScriptedOperator("corrective", seed=seed,
+                                                        **CORRECTIVE_OPERATOR_KWARGS[CORRECTIVE_OPERATOR_VERSION]))
     if vision:
         env = EncodedImageWrapper(env, encoder, image_shifts=image_shifts if training else 0, seed=seed)
     return Monitor(env)

@@ -30,6 +30,7 @@ from share_rl.harness.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, 
 from share_rl.harness.train import LEGACY_ENCODER, RUN_ROOT, record_env_version, record_operator_version, run_dir
 from share_rl.results import RESULTS_DIR, merge_results, same_runs
 from share_rl.stats import bootstrap_ci
+from share_rl_envs.hil.operators import UNVERSIONED_OPERATOR
 from share_rl_envs.primitives import MPNet
 
 DEFAULT_SEEDS = (0, 1)
@@ -161,13 +162,18 @@ def summarize(results: list[dict]) -> dict[str, dict]:
     return table
 
 
-def operator_version(record: dict) -> int | None:
+def operator_version(record: dict) -> int | str | None:
     """The corrective operator's version that trained a ``table1.json`` record's run (``None``: no
-    interventions); records from before the field were corrected by version 1."""
+    interventions); records from before the field: :data:`~share_rl_envs.hil.operators.UNVERSIONED_OPERATOR`."""
     if "operator" in record:
         return record["operator"]
     cfg = ROWS.get(record["row"])
-    return 1 if cfg is not None and cfg.trains and cfg.interventions else None
+    return UNVERSIONED_OPERATOR if cfg is not None and cfg.trains and cfg.interventions else None
+
+
+def operator_label(version: int | str) -> str:
+    """``v2``, or ``unversioned (v1 or older)``."""
+    return "unversioned (v1 or older)" if version == UNVERSIONED_OPERATOR else f"v{version}"
 
 
 def env_version(record: dict) -> str:
@@ -197,7 +203,7 @@ def checkouts_line(records: list[dict]) -> str:
 
 
 def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozenset({"v1"}),
-             checkouts: str = "", operators: set[int] = frozenset()) -> str:
+             checkouts: str = "", operators: set[int | str] = frozenset()) -> str:
     prof = get_profile(profile)
     tick = lambda b: "✓" if b else "✗"  # noqa: E731
     notes = "".join(f" ({VERSION_NOTES[v]})" for v in sorted(versions) if v in VERSION_NOTES)
@@ -207,7 +213,7 @@ def markdown(profile: str, table: dict[str, dict], versions: set[str] = frozense
              "",
              f"Envs: {', '.join(sorted(versions))}{notes}."
              + (" **Mixed env versions: rerun the older rows.**" if len(versions) > 1 else ""),
-             *(["", f"Corrective operator versions: {', '.join(map(str, sorted(operators)))} "
+             *(["", f"Corrective operator versions: {', '.join(sorted(map(operator_label, operators)))} "
                     "(share_rl_envs.hil.operators.CORRECTIVE_OPERATOR_VERSIONS)"
                     + (". **Mixed: the rows with interventions were corrected differently.**"
                        if len(operators) > 1 else ".")] if operators else []),

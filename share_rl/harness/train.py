@@ -48,7 +48,7 @@ from share_rl.harness.configs import (PROFILES, ROWS, Profile, RowConfig, algori
 from share_rl.harness.evaluation import controller_policy, evaluate, model_policy
 from share_rl.harness.logs import STEP_KEY, resumable_logger
 from share_rl.results import git_rev
-from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_VERSION
+from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_VERSION, UNVERSIONED_OPERATOR
 from share_rl_envs.primitives import MPNet
 from share_rl_algos.baselines import BASELINES, baseline_class, env_id, make_baseline, make_env
 from share_rl_algos.common.callbacks import (CheckpointCallback, TaskMetricsCallback, TrainingInterrupted,
@@ -167,7 +167,7 @@ def _check_resumable(cfg: RowConfig, folder: Path, inputs: dict, restart_hint: s
     if stored is None:  # saved before inputs were recorded: the encoder and image shifts of that time
         stored = {"encoder": LEGACY_ENCODER, "image_shifts": 0} if cfg.vision else {}
     if "operator" in inputs:
-        stored.setdefault("operator", 1)  # saved before the operator was versioned: corrected by its first version
+        stored.setdefault("operator", UNVERSIONED_OPERATOR)  # saved before the operator was versioned
     # an input the checkpoint predates (e.g. "algorithm") is not checked: what it trained with is unknown
     inputs = {k: v for k, v in inputs.items() if k in stored}
     changed = {k: (stored.get(k), v) for k, v in inputs.items() if stored.get(k) != v}
@@ -317,12 +317,13 @@ def record_env_version(record: dict) -> int:
     return int(str(record.get("env_id") or "-v0").rsplit("-v", 1)[-1])
 
 
-def record_operator_version(record: dict) -> int | None:
+def record_operator_version(record: dict) -> int | str | None:
     """The corrective operator's version that trained a run (``record``: its ``result.json``); ``None`` for a
-    run without interventions; runs from before the operator was versioned were corrected by version 1."""
+    run without interventions, :data:`~share_rl_envs.hil.operators.UNVERSIONED_OPERATOR` for one from before
+    the operator was versioned."""
     if not record.get("config", {}).get("interventions", False):
         return None
-    return (record.get("inputs") or {}).get("operator", 1)
+    return (record.get("inputs") or {}).get("operator", UNVERSIONED_OPERATOR)
 
 
 def run_settings(cfg: RowConfig, record: dict) -> tuple[RowConfig, object, int]:

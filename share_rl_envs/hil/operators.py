@@ -125,6 +125,9 @@ CORRECTIVE_OPERATOR_VERSIONS = {
     2: "the drift window starts again at a hand-back (only drift since then counts)",
 }
 CORRECTIVE_OPERATOR_VERSION = max(CORRECTIVE_OPERATOR_VERSIONS)
+#: What a run recorded before operator versions existed was corrected by: version 1 or an older,
+#: unnumbered operator (a record or checkpoint without the field).
+UNVERSIONED_OPERATOR = "unversioned"
 #: The :class:`ScriptedOperator` keywords that give each version's behaviour (empty for the newest).
 CORRECTIVE_OPERATOR_KWARGS = {1: {"drift_restarts_at_handback": False}, 2: {}}
 

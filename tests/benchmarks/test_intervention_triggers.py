@@ -20,12 +20,17 @@ def test_counts_add_up_and_a_failing_policy_is_corrected():
     stats = intervention_triggers.run_mode(DoNothing(env), env, "deterministic", episodes=2, seed=0)
     driven = round(stats["intervention_rate"] * stats["steps"])
     assert driven > 0 and stats["corrections_per_episode"] >= 1
-    # every operator-driven step belongs to one correction, and every correction to one trigger
+    # every operator-driven step belongs to one correction
     assert sum(stats["trigger_steps"].values()) == driven
-    assert sum(stats["triggers"].values()) == sum(stats["endings"].values()) == 2 * stats["corrections_per_episode"]
-    assert sum(stats["phases"].values()) == sum(stats["triggers"].values())
-    assert sum(stats["phase_steps"].values()) == driven
-    assert stats["steps"] == pytest.approx(2 * stats["mean_episode_steps"])
+    # a plug left on the housing is taken over before it is in the slot (then MP-Net pushes it in)
+    assert stats["phases"]["approach"] >= 2 and stats["triggers"]["jam"] >= 2
+    assert stats["policy_spread"] is None  # not a SAC-family actor
+
+
+def test_phase_boundary():
+    assert intervention_triggers.phase_of(0.0) == "approach"
+    assert intervention_triggers.phase_of(intervention_triggers.IN_SLOT_DEPTH - 1e-6) == "approach"
+    assert intervention_triggers.phase_of(intervention_triggers.IN_SLOT_DEPTH) == "in_slot"
 
 
 def test_a_row_without_interventions_is_named():

@@ -13,7 +13,8 @@ import pytest
 
 import share_rl_envs  # noqa: F401
 from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
-from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_KWARGS, TRIGGERS, HumanPersona, HumanTraits
+from share_rl_envs.hil.operators import (CORRECTIVE_OPERATOR_KWARGS, CORRECTIVE_OPERATOR_VERSION,
+                                         CORRECTIVE_OPERATOR_VERSIONS, TRIGGERS, HumanPersona, HumanTraits)
 from share_rl_envs.registration import env_id
 from share_rl_envs.tasks.oracles import AMPOracle
 
@@ -206,6 +207,14 @@ def test_human_traits_reseed_and_drop_pending() -> None:
     assert all(np.array_equal(a, b) for a, b in zip(first, _traits_out(persona, 30, seed=3)))
     human.drop_pending()
     assert not human(np.ones(6)).any(), "a command still on its way is dropped when someone takes over"
+
+
+def test_every_operator_version_has_its_description_and_keywords() -> None:
+    assert set(CORRECTIVE_OPERATOR_KWARGS) == set(CORRECTIVE_OPERATOR_VERSIONS)
+    assert CORRECTIVE_OPERATOR_VERSION == max(CORRECTIVE_OPERATOR_VERSIONS)
+    assert CORRECTIVE_OPERATOR_KWARGS[CORRECTIVE_OPERATOR_VERSION] == {}  # the defaults are the newest
+    names = set(inspect.signature(ScriptedOperator.__init__).parameters)
+    assert all(set(kwargs) <= names for kwargs in CORRECTIVE_OPERATOR_KWARGS.values())
 
 
 def test_a_drift_that_was_corrected_is_not_held_against_the_policy_again() -> None:

@@ -240,12 +240,12 @@ def test_a_run_is_not_resumed_on_other_inputs_and_is_reevaluated_on_its_own(tmp_
     (folder / "state.json").write_text(json.dumps(
         {**state, "inputs": {"env_id": first["env_id"], "operator": CORRECTIVE_OPERATOR_VERSION}}))
     train._check_resumable(get_row("SHaRe-RL_no-vision"), folder, now, "")
-    # ... but one from before the operator was versioned was corrected by its first version
+    # ... but one from before the operator was versioned is not resumed under a versioned one
     (folder / "state.json").write_text(json.dumps({**state, "inputs": {"env_id": first["env_id"]}}))
-    with pytest.raises(ValueError, match=rf"operator: trained with 1, now {CORRECTIVE_OPERATOR_VERSION}"):
+    with pytest.raises(ValueError, match=rf"operator: trained with 'unversioned', now {CORRECTIVE_OPERATOR_VERSION}"):
         train._check_resumable(get_row("SHaRe-RL_no-vision"), folder, now, "")
     assert train.record_operator_version(first) == CORRECTIVE_OPERATOR_VERSION
-    assert train.record_operator_version({"config": {"interventions": True}}) == 1  # predates the field
+    assert train.record_operator_version({"config": {"interventions": True}}) == "unversioned"  # predates the field
     assert train.record_operator_version({"config": {"interventions": False}}) is None
     # a finished run of an older env version is evaluated on that version
     record = json.loads((folder / "result.json").read_text())
@@ -282,12 +282,12 @@ def test_a_section_names_the_operator_versions_and_flags_a_mix(tmp_path):
                                       "inputs": {"operator": version}}
     table1.write_table("tiny", [corrected("SHaRe-RL_no-vision", 2), {**run, "row": "Human"}], tmp_path)
     text = (tmp_path / "table1.md").read_text()
-    assert "Corrective operator versions: 2 (" in text and "Mixed: the rows" not in text
+    assert "Corrective operator versions: v2 (" in text and "Mixed: the rows" not in text
     records = json.loads((tmp_path / "table1.json").read_text())["records"]
     assert {r["row"]: r["operator"] for r in records} == {"SHaRe-RL_no-vision": 2, "Human": None}
-    table1.write_table("tiny", [corrected("SHaRe-BC", 1)], tmp_path)  # the no-vision record stays
-    assert "Corrective operator versions: 1, 2 (" in (tmp_path / "table1.md").read_text()
+    table1.write_table("tiny", [{**run, "row": "SHaRe-BC", "config": {"interventions": True}}], tmp_path)  # unversioned
+    assert "Corrective operator versions: unversioned (v1 or older), v2 (" in (tmp_path / "table1.md").read_text()
     assert "Mixed: the rows with interventions" in (tmp_path / "table1.md").read_text()
-    assert table1.operator_version({"row": "SHaRe-RL"}) == 1  # a record from before the field
+    assert table1.operator_version({"row": "SHaRe-RL"}) == "unversioned"  # a record from before the field
     assert table1.operator_version({"row": "SHaRe-RL_no-interventions"}) is None
     assert table1.operator_version({"row": "Human"}) is None

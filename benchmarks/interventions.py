@@ -5,8 +5,9 @@ Reads the runs of one row and profile (``runs/table1/<profile>/<row>/s<seed>/``,
 fraction of training steps the corrective operator drove since the last evaluation, next to the
 deterministic evaluation's success rate, the training episodes' success rate and the temperature
 (``ent_coef``, from ``progress.csv``). A run still training contributes the windows its checkpoint
-history holds (``result.json`` once it is done). Merges the row's records into ``interventions.json``
-(replacing the row's stored records on the same env id) and draws ``interventions_<row>.png``.
+history holds (``result.json`` once it is done). Each record names the corrective operator's version
+(``operator``). Merges the row's records into ``interventions.json`` (replacing the row's stored records on
+the same env id and operator) and draws ``interventions_<row>.png``.
 
     python -m benchmarks.interventions --row SHaRe-RL --profile paper [--run-root runs/table1]
 """
@@ -19,7 +20,9 @@ import json
 from pathlib import Path
 
 
+from share_rl.harness.configs import get_row
 from share_rl.harness.train import RUN_ROOT, run_dir
+from share_rl_envs.hil.operators import UNVERSIONED_OPERATOR
 from share_rl.results import RESULTS_DIR, merge_results
 
 
@@ -32,7 +35,7 @@ def load_history(folder: Path) -> tuple[list[dict], dict]:
     state = folder / "state.json"
     if state.is_file():
         saved = json.loads(state.read_text())
-        return saved.get("history", []), {"train_git_revs": saved.get("git_revs"),
+        return saved.get("history", []), {"train_git_revs": saved.get("git_revs"), "inputs": saved.get("inputs"),
                                           "env_id": (saved.get("inputs") or {}).get("env_id")}
     return [], {}
 
@@ -50,6 +53,14 @@ def temperature(folder: Path) -> list[tuple[int, float]]:
     return rows
 
 
+def operator_of(row: str, result: dict) -> int | str | None:
+    """The corrective operator's version that trained a run of ``row`` (``result``: its result or checkpoint
+    state); ``None`` for a row without interventions."""
+    if not get_row(row).interventions:
+        return None
+    return (result.get("inputs") or {}).get("operator", UNVERSIONED_OPERATOR)
+
+
 def records_for(row: str, profile: str, root: Path) -> list[dict]:
     records = []
     base = Path(root) / profile / row
@@ -64,7 +75,7 @@ def records_for(row: str, profile: str, root: Path) -> list[dict]:
                 "finished": "curve" in result, "env_steps": h["env_steps"], "intervention_rate": h["intervention_rate"],
                 "eval_success_rate": h["success_rate"], "train_success_rate": h.get("train_success_rate"),
                 "cycle_time_s": h["cycle_time_s"], "ent_coef": logged[-1] if logged else None,
-                "train_git_revs": result.get("train_git_revs"),
+                "train_git_revs": result.get("train_git_revs"), "operator": operator_of(row, result),
             })
     return records
 
@@ -120,10 +131,11 @@ def main() -> None:
         falls[str(seed)] = bool(half and sum(rs[half:]) / len(rs[half:]) < sum(rs[:half]) / half)
     for r in records:
         r["falls"] = falls[str(r["seed"])]
-    # runs of the row on another env version stay (the curves before and after a version bump)
-    envs = {r["env_id"] for r in records}
+    # runs of the row on another env version or under another operator stay (the curves before and after)
+    kinds = {(r["env_id"], r["operator"]) for r in records}
     merge_results("interventions", records,
-                  lambda r: r["row"] == args.row and r["profile"] == args.profile and r.get("env_id") in envs)
+                  lambda r: r["row"] == args.row and r["profile"] == args.profile
+                  and (r.get("env_id"), r.get("operator", operator_of(r["row"], {}))) in kinds)
     figure = plot(records, RESULTS_DIR / f"interventions_{args.row}.png")
     print("wrote", RESULTS_DIR / "interventions.json", "and", figure)
 

@@ -398,13 +398,17 @@ def section_interventions(results_dir: Path) -> list[str]:
     data = load("interventions", results_dir)
     rows = []
     windows: dict[tuple, list[dict]] = {}
+    from share_rl.harness.table1 import operator_label, operator_version
+
     for r in data["records"]:
-        windows.setdefault((r.get("row", "SHaRe-RL"), r.get("profile", "-"), r.get("env_id") or "-", r["seed"]),
-                           []).append(r)
-    for (row, profile, env, seed), runs in sorted(windows.items()):
+        row = r.get("row", "SHaRe-RL")
+        operator = operator_version({"row": row, **r})
+        windows.setdefault((row, r.get("profile", "-"), r.get("env_id") or "-",
+                            "-" if operator is None else operator_label(operator), r["seed"]), []).append(r)
+    for (row, profile, env, operator, seed), runs in sorted(windows.items()):
         runs = sorted(runs, key=lambda r: r["env_steps"])
         first, last = runs[0], runs[-1]
-        rows.append([row, profile, seed, env, mark(first.get("finished")), len(runs),
+        rows.append([row, profile, seed, env, operator, mark(first.get("finished")), len(runs),
                      f"{steps_k(first['env_steps'])} – {steps_k(last['env_steps'])}",
                      num(first["intervention_rate"], 2), num(last["intervention_rate"], 2), mark(first.get("falls")),
                      percent(first["eval_success_rate"]), percent(last["eval_success_rate"]),
@@ -417,7 +421,7 @@ def section_interventions(results_dir: Path) -> list[str]:
              "operator drove since the previous evaluation, next to that evaluation's deterministic success "
              "and the temperature at the window's end. Falls: the second half of the windows averages below "
              "the first half. The figure shows each row's latest collected runs.", "", source("interventions", data), ""]
-            + md_table(("Row", "Profile", "Seed", "Env", "Finished", "Windows", "Env steps", "First rate",
+            + md_table(("Row", "Profile", "Seed", "Env", "Operator", "Finished", "Windows", "Env steps", "First rate",
                         "Last rate", "Falls", "First eval success [%]", "Last eval success [%]",
                         "Last temperature"), rows)
             + figures)

@@ -167,8 +167,11 @@ def operator_version(record: dict) -> int | str | None:
     interventions); records from before the field: :data:`~share_rl_envs.hil.operators.UNVERSIONED_OPERATOR`."""
     if "operator" in record:
         return record["operator"]
-    cfg = ROWS.get(record["row"])
-    return UNVERSIONED_OPERATOR if cfg is not None and cfg.trains and cfg.interventions else None
+    try:
+        cfg = get_row(record["row"])  # a Table-1 row or a variant
+    except ValueError:
+        return None
+    return UNVERSIONED_OPERATOR if cfg.trains and cfg.interventions else None
 
 
 def operator_label(version: int | str) -> str:

@@ -88,14 +88,20 @@ def test_force_safety_and_interventions_sections_follow_their_files(tmp_path):
     _write(results, "interventions", [
         {"row": "SHaRe-RL", "profile": "paper", "seed": 0, "env_id": "ShareRL/HanDD-AMP-v2", "finished": True,
          "env_steps": steps, "intervention_rate": rate, "eval_success_rate": success, "ent_coef": 0.05, "falls": True}
-        for steps, rate, success in ((2000, 0.61, 0.2), (20000, 0.07, 1.0))])
+        for steps, rate, success in ((2000, 0.61, 0.2), (20000, 0.07, 1.0))]
+        + [{"row": "SHaRe-RL", "profile": "paper", "seed": 0, "env_id": "ShareRL/HanDD-AMP-v2", "finished": True,
+            "env_steps": 20000, "intervention_rate": 0.3, "eval_success_rate": 0.5, "ent_coef": 0.2, "falls": False,
+            "operator": 2}])
     text = results_doc.render_results(results)
     force = text[text.index("## Force safety"):text.index("## Interventions over training")]
     assert "| ShareRL/HanDD-AMP-v2 | `random` | 10000 | 1.5 / 2.5 / 27.2 | 0.12 / 0.25 / 0.38 |" in force
     assert "| -4.00 / -4.00 / 0.50 | -0.400 / -0.400 / - | ✓ | ✓ | 0 |" in force
     assert f"({results_doc.LINK}force_safety.json)" in force
     interventions = text[text.index("## Interventions over training"):]
-    assert "| SHaRe-RL | paper | 0 | ShareRL/HanDD-AMP-v2 | ✓ | 2 | 2k – 20k | 0.61 | 0.07 | ✓ | 20 | 100 | 0.050 |" in (
+    # a record from before the operator field, and one of the same seed and env under operator v2: two runs
+    assert ("| SHaRe-RL | paper | 0 | ShareRL/HanDD-AMP-v2 | unversioned (v1 or older) | ✓ | 2 | 2k – 20k | 0.61 | "
+            "0.07 | ✓ | 20 | 100 | 0.050 |") in interventions
+    assert "| SHaRe-RL | paper | 0 | ShareRL/HanDD-AMP-v2 | v2 | ✓ | 1 | 20k – 20k | 0.30 | 0.30 | ✗ | 50 | 50 |" in (
         interventions)
     assert f"({results_doc.LINK}interventions.json)" in interventions
 

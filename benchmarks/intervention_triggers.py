@@ -10,10 +10,12 @@ not on the deterministic ones is the policy's exploration noise, not a failure o
 The sampled actions are also measured under each older operator version
 (:data:`share_rl_envs.hil.operators.CORRECTIVE_OPERATOR_VERSIONS`): what its change was worth.
 
-    python -m benchmarks.intervention_triggers [--run-root runs/table1_v3] [--profile paper] [--episodes 30]
+    python -m benchmarks.intervention_triggers [--run-root runs/table1_v3 ...] [--profile paper] [--episodes 30]
+                                               [--jobs 2]
 
-The committed file measured the SHaRe-RL v3 runs corrected by the unversioned operator, kept in
-``runs/table1_v3_operator1`` (``--run-root runs/table1_v3_operator1``).
+The committed file measured the SHaRe-RL v3 runs corrected by operator version 2 (``runs/table1_v3``)
+and by the unversioned operator before it (kept in ``runs/table1_v3_operator1``):
+``--run-root runs/table1_v3 runs/table1_v3_operator1 --jobs 2``.
 
 Writes ``benchmarks/results/intervention_triggers.json``, one record per (run, operator, mode): ``row``,
 ``seed``, ``profile``, ``env_id``, ``operator`` (the version measured with), ``trained_with_operator``, ``mode``, ``episodes``, ``steps``, ``intervention_rate`` (operator-driven share
@@ -33,6 +35,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
 from collections import Counter
 from pathlib import Path
 
@@ -175,11 +180,13 @@ def measure_run(folder: Path, episodes: int) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--run-root", type=Path, default=RUN_ROOT.parent / "table1_v3")
+    parser.add_argument("--run-root", type=Path, nargs="+", default=[RUN_ROOT.parent / "table1_v3"],
+                        help="one or more run roots; every finished SHaRe-RL run under each is measured")
     parser.add_argument("--profile", default="paper")
     parser.add_argument("--seeds", nargs="+", type=int, default=None, help="default: every finished seed")
     parser.add_argument("--episodes", type=int, default=30, help="training episodes per run and mode")
     parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
+    parser.add_argument("--jobs", type=int, default=1, help="runs measured at a time (cores / jobs torch threads each)")
     args = parser.parse_args(argv)
     try:
         get_profile(args.profile)
@@ -187,13 +194,20 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(str(exc))
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
-    row_root = run_dir(ROW, 0, args.profile, args.run_root).parent
-    folders = sorted(f for f in row_root.glob("s*") if (f / "result.json").is_file()
-                     and (args.seeds is None or int(f.name[1:]) in args.seeds))
-    if not folders:
-        parser.error(f"no finished {ROW} runs under {row_root}; train them with `share-rl table1 --profile "
-                     f"{args.profile} --rows {ROW} --run-root {args.run_root}`")
-    records = [r for folder in folders for r in measure_run(folder, args.episodes)]
+    if args.jobs < 1:
+        parser.error(f"--jobs must be >= 1, got {args.jobs}")
+    folders = []
+    for root in args.run_root:
+        row_root = run_dir(ROW, 0, args.profile, root).parent
+        found = sorted(f for f in row_root.glob("s*") if (f / "result.json").is_file()
+                       and (args.seeds is None or int(f.name[1:]) in args.seeds))
+        if not found:
+            parser.error(f"no finished {ROW} runs under {row_root}; train them with `share-rl table1 --profile "
+                         f"{args.profile} --rows {ROW} --run-root {root}`")
+        folders += found
+    with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=th.set_num_threads, initargs=(max(1, (os.cpu_count() or 1) // args.jobs),)) as pool:
+        records = [r for measured in pool.map(measure_run, folders, [args.episodes] * len(folders)) for r in measured]
     path = write_results("intervention_triggers", records, args.results_dir)
     print("wrote", path)
 

@@ -435,7 +435,9 @@ def section_intervention_triggers(results_dir: Path) -> list[str]:
         return absent(title, "intervention_triggers", "python -m benchmarks.intervention_triggers")
     data = load("intervention_triggers", results_dir)
     rows = []
-    for r in sorted(data["records"], key=lambda r: (r["row"], r["seed"], -r["operator"], r["mode"] != "stochastic")):
+    order = lambda r: (r["row"], str(r.get("trained_with_operator")), r["seed"], -r["operator"],  # noqa: E731
+                       r["mode"] != "stochastic")
+    for r in sorted(data["records"], key=order):
         spread = (r.get("policy_spread") or {}).get("x") or {}
         trained = r.get("trained_with_operator")
         rows.append([r["row"], r["seed"], "-" if trained is None else operator_label(trained), f"v{r['operator']}",

@@ -21,8 +21,7 @@ from pathlib import Path
 
 
 from share_rl.harness.configs import get_row
-from share_rl.harness.train import RUN_ROOT, run_dir
-from share_rl_envs.hil.operators import UNVERSIONED_OPERATOR
+from share_rl.harness.train import RUN_ROOT, run_dir, run_operator_version
 from share_rl.results import RESULTS_DIR, merge_results
 
 
@@ -56,9 +55,7 @@ def temperature(folder: Path) -> list[tuple[int, float]]:
 def operator_of(row: str, result: dict) -> int | str | None:
     """The corrective operator's version that trained a run of ``row`` (``result``: its result or checkpoint
     state); ``None`` for a row without interventions."""
-    if not get_row(row).interventions:
-        return None
-    return (result.get("inputs") or {}).get("operator", UNVERSIONED_OPERATOR)
+    return run_operator_version(get_row(row).interventions, result.get("inputs"))
 
 
 def records_for(row: str, profile: str, root: Path) -> list[dict]:

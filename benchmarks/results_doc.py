@@ -9,7 +9,7 @@ drift from the data; ``tests/benchmarks/test_results_doc.py`` fails when it does
 deterministic: records are sorted, floats have fixed formats and nothing depends on the clock.
 
 Statistics: "mean [low, high]" is the mean over the seeds of a row with its 95 % percentile-bootstrap
-interval (``share_rl.stats``; exact for up to 10 seeds, zero width for one), followed by the per-seed
+interval (``share_rl.stats``; exact for up to 8 seeds, zero width for one), followed by the per-seed
 values in parentheses, in seed order.
 """
 

@@ -27,7 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from share_rl.harness.configs import PAPER_TABLE1, PROFILES, ROWS, get_profile, get_row
-from share_rl.harness.train import LEGACY_ENCODER, RUN_ROOT, record_env_version, record_operator_version, run_dir
+from share_rl.harness.train import (LEGACY_ENCODER, RUN_ROOT, record_env_version, record_operator_version, run_dir,
+                                    run_operator_version)
 from share_rl.results import RESULTS_DIR, merge_results, same_runs
 from share_rl.stats import bootstrap_ci
 from share_rl_envs.hil.operators import UNVERSIONED_OPERATOR
@@ -171,7 +172,7 @@ def operator_version(record: dict) -> int | str | None:
         cfg = get_row(record["row"])  # a Table-1 row or a variant
     except ValueError:
         return None
-    return UNVERSIONED_OPERATOR if cfg.trains and cfg.interventions else None
+    return run_operator_version(cfg.trains and cfg.interventions, None)
 
 
 def operator_label(version: int | str) -> str:

@@ -317,13 +317,18 @@ def record_env_version(record: dict) -> int:
     return int(str(record.get("env_id") or "-v0").rsplit("-v", 1)[-1])
 
 
-def record_operator_version(record: dict) -> int | str | None:
-    """The corrective operator's version that trained a run (``record``: its ``result.json``); ``None`` for a
-    run without interventions, :data:`~share_rl_envs.hil.operators.UNVERSIONED_OPERATOR` for one from before
-    the operator was versioned."""
-    if not record.get("config", {}).get("interventions", False):
+def run_operator_version(interventions: bool, inputs: dict | None) -> int | str | None:
+    """The corrective operator's version a run's ``inputs`` (:func:`run_inputs`, as its checkpoint or
+    ``result.json`` keeps them) name; ``None`` for a run without interventions,
+    :data:`~share_rl_envs.hil.operators.UNVERSIONED_OPERATOR` for one from before the operator was versioned."""
+    if not interventions:
         return None
-    return (record.get("inputs") or {}).get("operator", UNVERSIONED_OPERATOR)
+    return (inputs or {}).get("operator", UNVERSIONED_OPERATOR)
+
+
+def record_operator_version(record: dict) -> int | str | None:
+    """:func:`run_operator_version` of a finished run (``record``: its ``result.json``)."""
+    return run_operator_version(record.get("config", {}).get("interventions", False), record.get("inputs"))
 
 
 def run_settings(cfg: RowConfig, record: dict) -> tuple[RowConfig, object, int]:

@@ -154,7 +154,7 @@ ROWS: dict[str, RowConfig] = {r.row: r for r in _ROWS}
 
 #: SHaRe-RL variants outside Table 1, each with one setting changed from its ``base``: the plain-BC
 #: SHaRe-RL (``SHaRe-RL_plain-bc``, the row's definition until the Q-filter won) and the RLPD presets
-#: on top of it, and SHaRe-RL without random-shift augmentation; run by
+#: on top of it, SHaRe-RL with a squared-error BC term and SHaRe-RL without random-shift augmentation; run by
 #: ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
 VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_plain-bc", "SHaRe-RL", algo_kwargs=dict(PLAIN_BC),
@@ -165,6 +165,11 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_hil-serl-preset", "SHaRe-RL", algo_kwargs={**PLAIN_BC, "preset": "hil-serl"},
               description="plain-BC SHaRe-RL with HIL-SERL's preset (E 2, UTD 1, gamma 0.97)",
               base="SHaRe-RL_plain-bc"),
+    # The operator's one-axis-at-a-time actions are a mix of 0 and +-1 per axis; the NLL fits a wide Gaussian
+    # to that mix, the squared error only the mean (docs/notes.md, "The intervention rate").
+    RowConfig("SHaRe-RL_mse-bc", "SHaRe-RL", algo_kwargs={"bc_loss": "mse"},
+              description="SHaRe-RL with a squared-error BC term on the policy's deterministic action instead of "
+                          "the demo action's NLL", base="SHaRe-RL"),
     RowConfig("SHaRe-RL_no-shift-aug", "SHaRe-RL", image_shifts=0,
               description="SHaRe-RL without random-shift augmentation (the Table-1 rows before it became the "
                           "default)", base="SHaRe-RL"),

@@ -143,7 +143,7 @@ def run_inputs(cfg: RowConfig) -> dict:
 
 #: The model attributes a run record keeps as ``algorithm`` (those the algorithm has).
 RECORDED_SETTINGS = ("preset", "gamma", "tau", "batch_size", "gradient_steps", "ent_coef", "ent_coef_max",
-                     "target_entropy", "n_critics", "critic_subset", "bc_coef", "bc_q_filter", "n_steps")
+                     "target_entropy", "n_critics", "critic_subset", "bc_coef", "bc_q_filter", "bc_loss", "n_steps")
 
 
 def learner_settings(model: BaseAlgorithm) -> dict:

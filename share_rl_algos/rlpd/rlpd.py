@@ -28,6 +28,7 @@ from share_rl_algos.rlpd.presets import DEFAULT_PRESET, resolve
 
 Q_REDUCTIONS = ("mean", "min")
 ACTOR_UPDATES = ("last", "every")
+BC_LOSSES = ("nll", "mse")
 #: Optimizer param-group keys that pick a kernel, not the update (:meth:`RLPD.set_parameters`).
 _KERNEL_KEYS = ("fused", "foreach")
 
@@ -109,6 +110,13 @@ class RLPD(InterventionMixin, SAC):
         BC guides early learning and fades where the policy has become better than the (slow,
         one-axis-at-a-time) operator. The loss is averaged over all demo rows, so its weight falls with
         the share kept (logged as ``train/bc_kept``). Without a BC term (``bc_coef=0``) it has nothing to filter.
+    :param bc_loss: what the BC term measures (:func:`bc_row_loss`): ``"nll"`` (default) the demo action's
+        tanh-Gaussian negative log-likelihood, which fits the policy's spread as well as its mean (logged as
+        ``train/bc_nll``); ``"mse"`` the squared distance of the policy's deterministic action from the demo
+        action (the Q-filter paper's ``||pi(s) - a||^2``), which leaves the spread to the temperature and
+        the critic (logged as ``train/bc_mse``). Demo actions of an operator who moves one axis at a time
+        are a mix of 0 and +-1 on each axis; a Gaussian fitted to that mix is wide (docs/notes.md,
+        "The intervention rate").
 
     Intervened steps are stored with the executed action
     (:class:`~share_rl_algos.common.interventions.InterventionMixin`).
@@ -166,6 +174,7 @@ class RLPD(InterventionMixin, SAC):
         bc_coef: float = 0.0,
         bc_q_filter: bool = False,
         ent_coef_max: float | None = None,
+        bc_loss: str = "nll",
     ) -> None:
         if isinstance(policy, type) and not issubclass(policy, RLPDPolicy):
             raise TypeError(f"RLPD needs an RLPDPolicy (its critic is an ensemble), got {policy.__name__}; pass "
@@ -181,6 +190,7 @@ class RLPD(InterventionMixin, SAC):
         self.actor_update = actor_update
         self.bc_coef = float(bc_coef)
         self.bc_q_filter = bool(bc_q_filter)
+        self.bc_loss = bc_loss
         self.ent_coef_max = ent_coef_max
         self._check_rlpd_arguments(replay_buffer_class, n_steps, target_update_interval)
         policy_kwargs = dict(policy_kwargs or {})
@@ -223,6 +233,8 @@ class RLPD(InterventionMixin, SAC):
             raise ValueError(f"actor_update must be one of {ACTOR_UPDATES}, got {self.actor_update!r}")
         if not (np.isfinite(self.bc_coef) and self.bc_coef >= 0):
             raise ValueError(f"bc_coef must be >= 0, got {self.bc_coef}")
+        if self.bc_loss not in BC_LOSSES:
+            raise ValueError(f"bc_loss must be one of {BC_LOSSES}, got {self.bc_loss!r}")
         demo_buffer = isinstance(replay_buffer_class, type) and issubclass(replay_buffer_class, DemoOnlineReplayBuffer)
         if self.bc_coef > 0 and not demo_buffer:
             raise ValueError(f"bc_coef={self.bc_coef} clones the demo rows of each batch, which only a "
@@ -318,7 +330,7 @@ class RLPD(InterventionMixin, SAC):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         for key, name in (("critic_loss", "critic_loss"), ("q_mean", "q_mean"), ("actor_loss", "actor_loss"),
                           ("ent_coef", "ent_coef"), ("ent_loss", "ent_coef_loss"), ("bc_nll", "bc_nll"),
-                          ("bc_kept", "bc_kept")):
+                          ("bc_mse", "bc_mse"), ("bc_kept", "bc_kept")):
             if logs[key]:
                 self.logger.record(f"train/{name}", float(th.stack(logs[key]).double().mean()))
 
@@ -374,17 +386,21 @@ class RLPD(InterventionMixin, SAC):
         actor_loss = (ent_coef * log_prob.flatten() - q_pi).mean()
         n_demo = self._demo_rows(batch_size)
         if self.bc_coef > 0 and n_demo > 0:
-            demo_actions = data.actions[:n_demo].clamp(-1 + 1e-4, 1 - 1e-4)  # atanh is infinite at +-1
-            nll = -self._demo_distribution(mean, log_std, dist_kwargs, n_demo).log_prob(demo_actions)
+            demo_actions = data.actions[:n_demo]
+            if self.bc_loss == "nll":
+                per_row = bc_row_loss("nll", demo_actions,
+                                      distribution=self._demo_distribution(mean, log_std, dist_kwargs, n_demo))
+            else:
+                per_row = bc_row_loss("mse", demo_actions, mean=mean[:n_demo])
             if self.bc_q_filter:
                 with th.no_grad():
-                    q_demo = self.critic.q_from_features(critic_features[:n_demo], data.actions[:n_demo])
+                    q_demo = self.critic.q_from_features(critic_features[:n_demo], demo_actions)
                     keep = (self._reduce_q(q_demo) > q_pi[:n_demo]).float()
-                nll = nll * keep
+                per_row = per_row * keep
                 logs["bc_kept"].append(keep.mean())
-            bc_nll = nll.mean()
-            actor_loss = actor_loss + self.bc_coef * bc_nll
-            logs["bc_nll"].append(bc_nll.detach())
+            bc = per_row.mean()
+            actor_loss = actor_loss + self.bc_coef * bc
+            logs[f"bc_{self.bc_loss}"].append(bc.detach())
         self.actor.optimizer.zero_grad()
         actor_loss.backward()
         self.actor.optimizer.step()
@@ -408,6 +424,27 @@ class RLPD(InterventionMixin, SAC):
         """Rows of a sampled batch that came from the demo buffer (they come first)."""
         split = getattr(self.replay_buffer, "split", None)
         return split(batch_size)[0] if split is not None else 0
+
+
+def bc_row_loss(kind: str, demo_actions: th.Tensor, distribution=None, mean: th.Tensor | None = None) -> th.Tensor:
+    """The behaviour-cloning loss of each demo row, shape ``(n,)``.
+
+    :param kind: ``"nll"``: ``-log pi(a | s)`` under the policy's tanh-squashed ``distribution`` (SB3's),
+        the demo actions clamped to ``+-(1 - 1e-4)`` first since atanh is infinite at the bounds;
+        ``"mse"``: ``sum_i (tanh(mean_i) - a_i)^2``, the squared distance of the policy's deterministic
+        action from the demo action (its pre-squash ``mean``), which carries no gradient to the spread.
+    :param demo_actions: ``(n, |A|)`` demo actions, scaled to ``[-1, 1]``.
+    :raises ValueError: an unknown ``kind``, or the input that ``kind`` needs missing.
+    """
+    if kind == "nll":
+        if distribution is None:
+            raise ValueError("bc_row_loss('nll', ...) needs the policy's distribution=...")
+        return -distribution.log_prob(demo_actions.clamp(-1 + 1e-4, 1 - 1e-4))
+    if kind == "mse":
+        if mean is None:
+            raise ValueError("bc_row_loss('mse', ...) needs the policy's pre-squash mean=...")
+        return ((th.tanh(mean) - demo_actions) ** 2).sum(dim=-1)
+    raise ValueError(f"unknown BC loss {kind!r}; valid: {BC_LOSSES}")
 
 
 def foreach_polyak_update(params: list[th.Tensor], target_params: list[th.Tensor], tau: float) -> None:

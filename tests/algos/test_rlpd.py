@@ -4,6 +4,7 @@ and the SB3 surface (SAC's signature, presets, TensorBoard names, every argument
 from __future__ import annotations
 
 import inspect
+import math
 import pydoc
 
 import gymnasium as gym
@@ -22,7 +23,7 @@ from share_rl_algos.common.ensemble import EnsembleCritic, VectorizedLayerNorm, 
 from share_rl_algos.rlpd.presets import PRESET_KEYS, PRESETS
 
 RLPD_OWN = ["preset", "n_critics", "critic_subset", "actor_q_reduction", "entropy_backup", "actor_update", "bc_coef",
-            "bc_q_filter", "ent_coef_max"]
+            "bc_q_filter", "ent_coef_max", "bc_loss"]
 
 
 def test_vectorized_ensemble_equals_a_looped_reference() -> None:
@@ -372,3 +373,71 @@ def test_save_load_keeps_the_preset_and_rlpds_own_arguments(tmp_path) -> None:
         assert loaded.critic.n_critics == 4
     loaded.learn(5, reset_num_timesteps=False)
     assert loaded.num_timesteps == 15
+
+
+# ---------------------------------------------------------------------------- the BC term's loss
+
+def test_bc_row_loss_equals_the_analytic_nll_and_squared_error() -> None:
+    from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
+
+    from share_rl_algos.rlpd.rlpd import bc_row_loss
+
+    mean = th.tensor([[0.3, -1.2], [2.0, 0.0]])
+    log_std = th.tensor([[-0.5, 0.2], [0.1, -1.0]])
+    actions = th.tensor([[0.5, -1.0], [0.9, 0.0]])
+    dist = SquashedDiagGaussianDistribution(2).proba_distribution(mean, log_std)
+    a = actions.clamp(-1 + 1e-4, 1 - 1e-4)
+    u, std = th.atanh(a), log_std.exp()
+    gauss = -0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)
+    expected_nll = -(gauss - th.log(1 - a ** 2 + 1e-6)).sum(dim=1)  # SB3's squash correction carries its 1e-6
+    th.testing.assert_close(bc_row_loss("nll", actions, distribution=dist), expected_nll, rtol=1e-4, atol=1e-4)
+    th.testing.assert_close(bc_row_loss("mse", actions, mean=mean), ((th.tanh(mean) - actions) ** 2).sum(dim=1))
+    with pytest.raises(ValueError, match="distribution"):
+        bc_row_loss("nll", actions, mean=mean)
+    with pytest.raises(ValueError, match="mean"):
+        bc_row_loss("mse", actions, distribution=dist)
+    with pytest.raises(ValueError, match="unknown BC loss"):
+        bc_row_loss("l1", actions, mean=mean)
+
+
+def test_the_nll_fits_a_wide_gaussian_to_a_one_axis_at_a_time_mix_and_the_squared_error_only_the_mean() -> None:
+    """Demo actions 0 and 1 in equal parts on one state (an operator who either waits on an axis or moves it at
+    full speed): the NLL's optimum is the two-point mixture's moments in pre-squash space, mean = sd = U / 2 with
+    U = atanh(1 - 1e-4) ~ 4.95; the squared error's is tanh(mean) = 0.5, and it never moves the spread."""
+    from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
+
+    from share_rl_algos.rlpd.rlpd import bc_row_loss
+
+    actions = th.tensor([[0.0], [1.0]])
+    fitted = {}
+    for kind in ("nll", "mse"):
+        mean = th.zeros(1, requires_grad=True)
+        log_std = th.zeros(1, requires_grad=True)
+        optimizer = th.optim.Adam([mean, log_std], lr=0.05)
+        for _ in range(3000):
+            dist = SquashedDiagGaussianDistribution(1).proba_distribution(mean.expand(2, 1), log_std.expand(2, 1))
+            loss = bc_row_loss(kind, actions, distribution=dist, mean=mean.expand(2, 1)).mean()
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+        fitted[kind] = (mean.item(), log_std.exp().item())
+    half = math.atanh(1 - 1e-4) / 2
+    assert fitted["nll"] == pytest.approx((half, half), rel=1e-2)
+    assert math.tanh(fitted["mse"][0]) == pytest.approx(0.5, abs=1e-3)
+    assert fitted["mse"][1] == 1.0  # exp(0): no gradient reached the spread
+
+
+def test_bc_loss_is_checked_and_logged_under_its_own_name() -> None:
+    from stable_baselines3.common.logger import configure
+
+    env = gym.make("Pendulum-v1")
+    with pytest.raises(ValueError, match="bc_loss must be one of"):
+        RLPD("MlpPolicy", env, bc_loss="huber")
+    obs = np.random.default_rng(0).normal(size=(64, 3)).astype(np.float32)
+    model = RLPD("MlpPolicy", env, replay_buffer_class=DemoOnlineReplayBuffer, buffer_size=200, learning_starts=0,
+                 batch_size=16, seed=0, bc_coef=1.0, bc_loss="mse")
+    model.replay_buffer.add_demo_transitions(obs, obs, np.full((64, 1), 0.5, np.float32), np.zeros(64),
+                                             np.zeros(64, bool))
+    model.set_logger(configure(None, [""]))
+    model.train(gradient_steps=2, batch_size=16)
+    assert "train/bc_mse" in model.logger.name_to_value and "train/bc_nll" not in model.logger.name_to_value

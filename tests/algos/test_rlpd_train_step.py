@@ -46,6 +46,11 @@ CONFIGS = {
         bc_coef=1.0, bc_q_filter=True, replay_buffer_class=DemoOnlineReplayBuffer,
         policy_kwargs=dict(SGD, net_arch=[32, 32], features_extractor_class=SpatialEmbeddingExtractor,
                            features_extractor_kwargs={"bottleneck": 16})),
+    "squared-error BC, Q-filtered": lambda: RLPD(
+        "MultiInputPolicy", SpacesEnv(DICT_SPACE), batch_size=16, buffer_size=200, seed=0, learning_rate=1e-2,
+        bc_coef=1.0, bc_q_filter=True, bc_loss="mse", replay_buffer_class=DemoOnlineReplayBuffer,
+        policy_kwargs=dict(SGD, net_arch=[32, 32], features_extractor_class=SpatialEmbeddingExtractor,
+                           features_extractor_kwargs={"bottleneck": 16})),
     "shared extractor, 4 of 6 critics, min-Q actor, every step": lambda: RLPD(
         "MultiInputPolicy", SpacesEnv(DICT_SPACE), n_critics=6, critic_subset=4, actor_update="every",
         gradient_steps=2, batch_size=16, buffer_size=200, seed=0, learning_rate=1e-2, bc_coef=0.5, bc_q_filter=True,
@@ -80,7 +85,7 @@ def plain_train(model: RLPD, gradient_steps: int, batch_size: int) -> dict[str, 
     and the subset picked after, the actor loss through ``critic(obs, actions)`` as SB3 calls it, the Q-filter
     extracting its own features, SB3's ``polyak_update``."""
     model.policy.set_training_mode(True)
-    logs: dict[str, list[float]] = {"critic_loss": [], "actor_loss": [], "bc_nll": [], "bc_kept": []}
+    logs: dict[str, list[float]] = {"critic_loss": [], "actor_loss": [], "bc_nll": [], "bc_mse": [], "bc_kept": []}
     for step in range(gradient_steps):
         data = model.replay_buffer.sample(batch_size)
         learned = model.ent_coef_optimizer is not None
@@ -108,8 +113,11 @@ def plain_train(model: RLPD, gradient_steps: int, batch_size: int) -> dict[str, 
             actor_loss = (ent_coef * log_prob - q_pi).mean()
             n = model._demo_rows(batch_size)
             if model.bc_coef > 0 and n > 0:
-                nll = -model._demo_distribution(mean, log_std, kwargs, n).log_prob(
-                    data.actions[:n].clamp(-1 + 1e-4, 1 - 1e-4))
+                if model.bc_loss == "nll":
+                    nll = -model._demo_distribution(mean, log_std, kwargs, n).log_prob(
+                        data.actions[:n].clamp(-1 + 1e-4, 1 - 1e-4))
+                else:
+                    nll = ((th.tanh(mean[:n]) - data.actions[:n]) ** 2).sum(dim=1)
                 if model.bc_q_filter:
                     with th.no_grad():
                         demo_obs = {k: v[:n] for k, v in data.observations.items()} \
@@ -119,7 +127,7 @@ def plain_train(model: RLPD, gradient_steps: int, batch_size: int) -> dict[str, 
                     nll = nll * keep
                     logs["bc_kept"].append(keep.mean().item())
                 actor_loss = actor_loss + model.bc_coef * nll.mean()
-                logs["bc_nll"].append(nll.mean().item())
+                logs[f"bc_{model.bc_loss}"].append(nll.mean().item())
             model.actor.optimizer.zero_grad()
             actor_loss.backward()
             model.actor.optimizer.step()

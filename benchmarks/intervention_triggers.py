@@ -1,4 +1,4 @@
-"""What makes the corrective operator take over a trained SHaRe-RL policy: per-trigger counts.
+"""What makes the corrective operator take over a trained SHaRe-RL-family policy: per-trigger counts.
 
 The training intervention rate of SHaRe-RL barely falls on v3 (0.45 -> 0.40 over 20k env steps) while
 its deterministic evaluations reach 100 %. This benchmark asks which of the operator's triggers
@@ -10,14 +10,16 @@ not on the deterministic ones is the policy's exploration noise, not a failure o
 The sampled actions are also measured under each older operator version
 (:data:`share_rl_envs.hil.operators.CORRECTIVE_OPERATOR_VERSIONS`): what its change was worth.
 
-    python -m benchmarks.intervention_triggers [--run-root runs/table1_v3 ...] [--profile paper] [--episodes 30]
-                                               [--jobs 2]
+    python -m benchmarks.intervention_triggers [--rows SHaRe-RL ...] [--run-root runs/table1_v3 ...]
+                                               [--profile paper] [--episodes 30] [--jobs 2]
 
 The committed file measured the SHaRe-RL v3 runs corrected by operator version 2 (``runs/table1_v3``)
 and by the unversioned operator before it (kept in ``runs/table1_v3_operator1``):
-``--run-root runs/table1_v3 runs/table1_v3_operator1 --jobs 2``.
+``--run-root runs/table1_v3 runs/table1_v3_operator1 --jobs 2``; and the variant with a squared-error BC
+term: ``--rows SHaRe-RL_mse-bc --jobs 2``.
 
-Writes ``benchmarks/results/intervention_triggers.json``, one record per (run, operator, mode): ``row``,
+Merges into ``benchmarks/results/intervention_triggers.json`` (a measured run's stored records, same row,
+seed, profile, env id and training operator, are replaced), one record per (run, operator, mode): ``row``,
 ``seed``, ``profile``, ``env_id``, ``operator`` (the version measured with), ``trained_with_operator``, ``mode``, ``episodes``, ``steps``, ``intervention_rate`` (operator-driven share
 of steps), ``corrections_per_episode``, ``triggers`` (trigger -> corrections), ``trigger_steps``
 (trigger -> operator-driven steps), ``endings`` (how corrections ended -> count), ``phases`` and
@@ -46,12 +48,12 @@ import torch as th
 
 from share_rl.harness.configs import get_profile, get_row
 from share_rl.harness.train import RUN_ROOT, record_operator_version, run_dir, run_settings
-from share_rl.results import RESULTS_DIR, write_results
+from share_rl.results import RESULTS_DIR, merge_results
 from share_rl_algos.baselines import baseline_class, make_env
 from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
 from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_KWARGS, CORRECTIVE_OPERATOR_VERSION, TRIGGERS
 
-ROW = "SHaRe-RL"
+ROWS = ("SHaRe-RL",)
 MODES = ("stochastic", "deterministic")
 #: (operator version, mode) pairs measured per run: the newest operator both ways, and the sampled actions
 #: under every older version (what the committed runs trained under).
@@ -180,8 +182,10 @@ def measure_run(folder: Path, episodes: int) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rows", nargs="+", default=list(ROWS),
+                        help="rows (or variants) with interventions whose finished runs are measured")
     parser.add_argument("--run-root", type=Path, nargs="+", default=[RUN_ROOT.parent / "table1_v3"],
-                        help="one or more run roots; every finished SHaRe-RL run under each is measured")
+                        help="one or more run roots; every finished run of the rows under each is measured")
     parser.add_argument("--profile", default="paper")
     parser.add_argument("--seeds", nargs="+", type=int, default=None, help="default: every finished seed")
     parser.add_argument("--episodes", type=int, default=30, help="training episodes per run and mode")
@@ -197,19 +201,37 @@ def main(argv: list[str] | None = None) -> None:
     if args.jobs < 1:
         parser.error(f"--jobs must be >= 1, got {args.jobs}")
     folders = []
-    for root in args.run_root:
-        row_root = run_dir(ROW, 0, args.profile, root).parent
-        found = sorted(f for f in row_root.glob("s*") if (f / "result.json").is_file()
-                       and (args.seeds is None or int(f.name[1:]) in args.seeds))
-        if not found:
-            parser.error(f"no finished {ROW} runs under {row_root}; train them with `share-rl table1 --profile "
-                         f"{args.profile} --rows {ROW} --run-root {root}`")
-        folders += found
+    for row in args.rows:
+        try:
+            cfg = get_row(row)
+        except ValueError as exc:
+            parser.error(str(exc))
+        if not (cfg.trains and cfg.interventions):
+            parser.error(f"{row} trains without the corrective operator: nothing to count")
+        for root in args.run_root:
+            row_root = run_dir(row, 0, args.profile, root).parent
+            found = sorted(f for f in row_root.glob("s*") if (f / "result.json").is_file()
+                           and (args.seeds is None or int(f.name[1:]) in args.seeds))
+            if not found:
+                parser.error(f"no finished {row} runs under {row_root}; train them with `share-rl train {row} "
+                             f"--seed 0 --profile {args.profile} --run-root {root}`")
+            folders += found
     with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn"),
                              initializer=th.set_num_threads, initargs=(max(1, (os.cpu_count() or 1) // args.jobs),)) as pool:
         records = [r for measured in pool.map(measure_run, folders, [args.episodes] * len(folders)) for r in measured]
-    path = write_results("intervention_triggers", records, args.results_dir)
-    print("wrote", path)
+    store(records, args.results_dir)
+    print("merged", len(records), "records into", Path(args.results_dir) / "intervention_triggers.json")
+
+
+def store(records: list[dict], results_dir: Path) -> list[dict]:
+    """Merge ``records`` into ``intervention_triggers.json``, replacing the stored records of the runs they measured."""
+    measured = {_run_key(r) for r in records}
+    return merge_results("intervention_triggers", records, lambda r: _run_key(r) in measured, results_dir)
+
+
+def _run_key(record: dict) -> tuple:
+    """The run a record measured (its stored records are replaced when it is measured again)."""
+    return (record["row"], record["seed"], record["profile"], record["env_id"], record.get("trained_with_operator"))
 
 
 if __name__ == "__main__":

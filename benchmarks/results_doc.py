@@ -450,7 +450,7 @@ def section_intervention_triggers(results_dir: Path) -> list[str]:
                      percent(spread.get("wrong_sign_probability_when_wide")),
                      percent(r["success_rate"]), num(r.get("training_intervention_rate"), 2)])
     return (["## " + title, "",
-             "The final policy of each finished SHaRe-RL run drives training episodes (its training env, the "
+             "The final policy of each finished run of a SHaRe-RL row or variant drives training episodes (its training env, the "
              "corrective operator) with actions sampled as in training (stochastic) or its deterministic "
              "action, under the newest operator and, with sampled actions, the older one. Rate: the share of "
              "steps the operator drove. Phase: where the plug was when a correction started (above the slot, "

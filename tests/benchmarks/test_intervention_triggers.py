@@ -48,3 +48,25 @@ def test_spread_stats_against_the_gaussian():
     # P(N(3, 3) < 0) = Phi(-1) = 0.1587; P(N(0, 2) < 0) = 0.5
     assert spread["x"]["wrong_sign_probability_when_wide"] == pytest.approx((0.158655 + 0.5) / 2, abs=1e-5)
     assert spread["c"] == {"wide_share": 0.0, "median_abs_mean_when_wide": None, "wrong_sign_probability_when_wide": None}
+
+
+def test_rows_without_the_operator_and_unknown_rows_are_refused(capsys):
+    with pytest.raises(SystemExit):
+        intervention_triggers.main(["--rows", "SHaRe-RL_no-interventions"])
+    assert "without the corrective operator" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        intervention_triggers.main(["--rows", "SHaRe-RL_typo"])
+    assert "unknown Table-1 row" in capsys.readouterr().err
+
+
+def test_a_run_measured_again_replaces_only_its_own_records(tmp_path):
+    from share_rl.results import stored_records
+
+    def rec(row, seed, rate):
+        return {"row": row, "seed": seed, "profile": "paper", "env_id": "ShareRL/HanDD-AMP-v3",
+                "trained_with_operator": 2, "intervention_rate": rate}
+
+    intervention_triggers.store([rec("SHaRe-RL", 0, 0.3), rec("SHaRe-RL", 1, 0.3)], tmp_path)
+    intervention_triggers.store([rec("SHaRe-RL_mse-bc", 0, 0.1), rec("SHaRe-RL", 1, 0.2)], tmp_path)
+    stored = {(r["row"], r["seed"]): r["intervention_rate"] for r in stored_records(tmp_path / "intervention_triggers.json")}
+    assert stored == {("SHaRe-RL", 0): 0.3, ("SHaRe-RL", 1): 0.2, ("SHaRe-RL_mse-bc", 0): 0.1}

@@ -81,10 +81,14 @@ def env_id(name: str, connector: str = "handd", version: int | None = None) -> s
 
 
 def make_baseline(name: str, env: gym.Env, seed: int = 0, buffer_size: int = 20_000, **kwargs: Any):
-    """The model of baseline ``name`` on ``env`` (see the module table)."""
+    """The model of baseline ``name`` on ``env`` (see the module table).
+
+    :param kwargs: the algorithm's keyword arguments over the baseline's defaults; a ``policy_kwargs`` entry
+        adds to (or overrides) the policy's own (the spatial-embedding extractor).
+    """
     spec = _spec(name)
     kwargs = {**spec["kwargs"], **kwargs}
-    policy_kwargs = {"features_extractor_class": SpatialEmbeddingExtractor}
+    policy_kwargs = {"features_extractor_class": SpatialEmbeddingExtractor, **kwargs.pop("policy_kwargs", {})}
     demo_buffer = dict(replay_buffer_class=DemoOnlineReplayBuffer,
                        replay_buffer_kwargs={"demo_ratio": 0.5, "intervention_routing": "online+demo"})
     if spec["algo"] == "sac":

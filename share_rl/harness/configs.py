@@ -154,8 +154,8 @@ ROWS: dict[str, RowConfig] = {r.row: r for r in _ROWS}
 
 #: SHaRe-RL variants outside Table 1, each with one setting changed from its ``base``: the plain-BC
 #: SHaRe-RL (``SHaRe-RL_plain-bc``, the row's definition until the Q-filter won) and the RLPD presets
-#: on top of it, SHaRe-RL with a squared-error BC term and SHaRe-RL without random-shift augmentation; run by
-#: ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
+#: on top of it, SHaRe-RL with a squared-error BC term or a bounded spread, and SHaRe-RL without random-shift
+#: augmentation; run by ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
 VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_plain-bc", "SHaRe-RL", algo_kwargs=dict(PLAIN_BC),
               description="SHaRe-RL with a plain (unfiltered) BC term", base="SHaRe-RL"),
@@ -170,6 +170,11 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_mse-bc", "SHaRe-RL", algo_kwargs={"bc_loss": "mse"},
               description="SHaRe-RL with a squared-error BC term on the policy's deterministic action instead of "
                           "the demo action's NLL", base="SHaRe-RL"),
+    # The NLL keeps y and c narrow but widens x where the demos mix 0 and -1; a bound on the spread keeps the
+    # NLL (docs/notes.md, "The intervention rate").
+    RowConfig("SHaRe-RL_std-1", "SHaRe-RL", algo_kwargs={"policy_kwargs": {"log_std_max": 0.0}},
+              description="SHaRe-RL with the policy's pre-squash standard deviation bounded at 1 (SB3's bound: 7.4)",
+              base="SHaRe-RL"),
     RowConfig("SHaRe-RL_no-shift-aug", "SHaRe-RL", image_shifts=0,
               description="SHaRe-RL without random-shift augmentation (the Table-1 rows before it became the "
                           "default)", base="SHaRe-RL"),

@@ -146,15 +146,20 @@ RECORDED_SETTINGS = ("preset", "gamma", "tau", "batch_size", "gradient_steps", "
                      "target_entropy", "n_critics", "critic_subset", "bc_coef", "bc_q_filter", "bc_loss", "n_steps")
 
 
+#: The policy attributes a run record keeps in ``algorithm`` too (those the policy has).
+RECORDED_POLICY_SETTINGS = ("log_std_max",)
+
+
 def learner_settings(model: BaseAlgorithm) -> dict:
     """The hyper-parameters ``model`` trained with, presets resolved (what a row's ``algo_kwargs`` leave out)."""
     settings = {}
-    for key in RECORDED_SETTINGS:
-        value = getattr(model, key, None)
-        if isinstance(value, (np.integer, np.floating, np.bool_)):
-            value = value.item()
-        if isinstance(value, (str, int, float, bool)) or value is None and hasattr(model, key):
-            settings[key] = value
+    for owner, keys in ((model, RECORDED_SETTINGS), (getattr(model, "policy", None), RECORDED_POLICY_SETTINGS)):
+        for key in keys:
+            value = getattr(owner, key, None)
+            if isinstance(value, (np.integer, np.floating, np.bool_)):
+                value = value.item()
+            if isinstance(value, (str, int, float, bool)) or value is None and hasattr(owner, key):
+                settings[key] = value
     return settings
 
 

@@ -32,7 +32,13 @@ def fast_adam_kwargs() -> dict[str, Any]:
 
 
 class RLPDActor(Actor):
-    """SB3's SAC actor, which can also start from features already extracted (:meth:`dist_params_from_features`)."""
+    """SB3's SAC actor, which can also start from features already extracted (:meth:`dist_params_from_features`).
+
+    :attr log_std_max: the largest pre-squash log standard deviation (SB3's bound, 2, unless the policy sets
+        another); unused with gSDE.
+    """
+
+    log_std_max: float = LOG_STD_MAX
 
     def get_action_dist_params(self, obs) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
         return self.dist_params_from_features(self.extract_features(obs, self.features_extractor))
@@ -46,7 +52,7 @@ class RLPDActor(Actor):
         mean_actions = self.mu(latent_pi)
         if self.use_sde:
             return mean_actions, self.log_std, dict(latent_sde=latent_pi)
-        log_std = th.clamp(self.log_std(latent_pi), LOG_STD_MIN, LOG_STD_MAX)  # type: ignore[operator]
+        log_std = th.clamp(self.log_std(latent_pi), LOG_STD_MIN, self.log_std_max)  # type: ignore[operator]
         return mean_actions, log_std, {}
 
 
@@ -57,9 +63,18 @@ class RLPDPolicy(SACPolicy):
     kernel (:func:`fast_adam_kwargs`; same update, several times faster on a CPU than SB3's default).
 
     :param layer_norm: LayerNorm in actor and critic hidden layers.
+    :param log_std_max: the actor's largest pre-squash log standard deviation (SB3's ``LOG_STD_MAX``, 2, i.e.
+        a standard deviation up to 7.4, by default). Once a mean is saturated a wider Gaussian costs the
+        critic almost nothing, and a BC term's NLL on demo actions that mix 0 and +-1 asks for one
+        (docs/algorithms.md, "The BC term and its Q-filter"); a bound of 0 keeps the standard deviation
+        <= 1, so a sample of a mean of 1.5 has the wrong sign at most 7 % of the time. Not used with gSDE.
     """
 
-    def __init__(self, *args: Any, layer_norm: bool = True, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, layer_norm: bool = True, log_std_max: float = LOG_STD_MAX, **kwargs: Any) -> None:
+        if isinstance(log_std_max, bool) or not isinstance(log_std_max, (int, float)) \
+                or not LOG_STD_MIN < log_std_max <= LOG_STD_MAX:
+            raise ValueError(f"log_std_max must be a number in ({LOG_STD_MIN}, {LOG_STD_MAX}] (SB3's bounds), got "
+                             f"{log_std_max!r}")
         kwargs.setdefault("net_arch", [256, 256])
         kwargs.setdefault("activation_fn", nn.SiLU)
         if kwargs.get("optimizer_class", th.optim.Adam) is th.optim.Adam:
@@ -68,11 +83,13 @@ class RLPDPolicy(SACPolicy):
                 optimizer_kwargs.update(fast_adam_kwargs())
             kwargs["optimizer_kwargs"] = optimizer_kwargs
         self.layer_norm = layer_norm
+        self.log_std_max = float(log_std_max)
         super().__init__(*args, **kwargs)
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> RLPDActor:
         actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
         actor = RLPDActor(**actor_kwargs)
+        actor.log_std_max = self.log_std_max
         if self.layer_norm:
             arch = self.actor_kwargs["net_arch"]
             actor.latent_pi = layer_norm_mlp(actor.features_dim, arch, self.actor_kwargs["activation_fn"])
@@ -85,6 +102,7 @@ class RLPDPolicy(SACPolicy):
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data["layer_norm"] = self.layer_norm
+        data["log_std_max"] = self.log_std_max
         return data
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from share_rl_algos.baselines import BASELINES, make_baseline, make_env
+from share_rl_algos.vision.features import SpatialEmbeddingExtractor
 
 
 @pytest.mark.parametrize("name", sorted(BASELINES))
@@ -43,3 +44,13 @@ def test_share_rl_learns_its_temperature_under_a_cap() -> None:
     assert model.gamma == 0.99 and model.gradient_steps == 3  # the share-rl preset's
     fixed = make_baseline("SHaRe-RL", env, buffer_size=200, ent_coef=0.01, ent_coef_max=None)
     assert fixed.ent_coef_optimizer is None and fixed.ent_coef_max is None
+
+
+def test_make_baseline_adds_a_rows_policy_kwargs_to_the_extractor() -> None:
+    from share_rl.harness.train import learner_settings
+
+    env = make_env("SHaRe-RL", vision=False, training=False)
+    model = make_baseline("SHaRe-RL", env, buffer_size=200, policy_kwargs={"log_std_max": 0.0})
+    assert model.policy.log_std_max == 0.0
+    assert model.policy.features_extractor_class is SpatialEmbeddingExtractor
+    assert learner_settings(model)["log_std_max"] == 0.0 and learner_settings(model)["bc_loss"] == "nll"

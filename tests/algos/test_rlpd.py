@@ -441,3 +441,24 @@ def test_bc_loss_is_checked_and_logged_under_its_own_name() -> None:
     model.set_logger(configure(None, [""]))
     model.train(gradient_steps=2, batch_size=16)
     assert "train/bc_mse" in model.logger.name_to_value and "train/bc_nll" not in model.logger.name_to_value
+
+
+# ---------------------------------------------------------------------------- the actor's spread bound
+
+def test_log_std_max_bounds_the_actors_spread_and_survives_save_load(tmp_path) -> None:
+    env = gym.make("Pendulum-v1")
+    model = RLPD("MlpPolicy", env, buffer_size=100, seed=0, policy_kwargs={"log_std_max": 0.0})
+    with th.no_grad():  # a raw log-std output far above the bound
+        model.actor.log_std.bias.fill_(5.0)
+    obs = th.as_tensor(np.random.default_rng(0).normal(size=(8, 3)).astype(np.float32))
+    _, log_std, _ = model.actor.get_action_dist_params(obs)
+    assert th.all(log_std == 0.0)
+    model.save(tmp_path / "m.zip")
+    loaded = RLPD.load(tmp_path / "m.zip", device="cpu")
+    assert loaded.policy.log_std_max == 0.0 and loaded.actor.log_std_max == 0.0
+    assert th.all(loaded.actor.get_action_dist_params(obs)[1] == 0.0)
+    default = RLPD("MlpPolicy", env, buffer_size=100, seed=0)
+    assert default.actor.log_std_max == 2.0  # SB3's LOG_STD_MAX
+    for bad in (3.0, -25.0, "0", True):
+        with pytest.raises(ValueError, match="log_std_max"):
+            RLPD("MlpPolicy", env, buffer_size=100, policy_kwargs={"log_std_max": bad})

@@ -158,7 +158,9 @@ def run_mode(model, env, mode: str, episodes: int, seed: int) -> dict:
 
 
 def measure_run(folder: Path, episodes: int) -> list[dict]:
-    record = json.loads((folder / "result.json").read_text())
+    """Every arm on the finished run in ``folder`` (``<run root>/<profile>/<row>/s<seed>``), recorded under the
+    folder's row: a run moved to the variant that now names its settings is measured as that variant."""
+    record = {**json.loads((folder / "result.json").read_text()), "row": folder.parent.name}
     cfg, encoder, version = run_settings(get_row(record["row"]), record)
     model = baseline_class(cfg.learner).load(folder / "model.zip", device="cpu")
     env = make_env(cfg.learner, vision=cfg.vision, training=True, seed=record["seed"], encoder=encoder,

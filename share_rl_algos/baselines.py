@@ -35,9 +35,12 @@ BASELINES = {
     # plain BC term at equal wall time, benchmarks/results/share_rl_variants.json), the temperature
     # auto-tuned from 0.01 and capped at 0.2. Uncapped it only grows (the BC term holds the entropy below
     # its target) and the training policy fails once it passes 0.4-0.6; docs/notes.md ("Temperature and
-    # discount") gives the runs the choice rests on.
+    # discount") gives the runs the choice rests on. The actor's pre-squash standard deviation is bounded at 1
+    # (SB3: 7.4): the BC term's NLL widens it on x, where the operator's demos mix 0 and full speed, and the
+    # sampled x then drifts and draws corrections that never fade (docs/notes.md, "The intervention rate").
     "SHaRe-RL": dict(env="AMP", algo="rlpd", demos=True, interventions=True, reward="sparse",
-                     kwargs={"bc_coef": 1.0, "bc_q_filter": True, "ent_coef": "auto_0.01", "ent_coef_max": 0.2}),
+                     kwargs={"bc_coef": 1.0, "bc_q_filter": True, "ent_coef": "auto_0.01", "ent_coef_max": 0.2,
+                             "policy_kwargs": {"log_std_max": 0.0}}),
     "SHaRe-BC": dict(env="AMP", algo="bc", demos=True, interventions=True, reward="sparse", kwargs={}),
 }
 

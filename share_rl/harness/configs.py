@@ -118,14 +118,18 @@ class RowConfig:
         return self.learner is not None
 
 
+#: The SHaRe-RL learner's actor before its spread was bounded (docs/notes.md, "The intervention rate"):
+#: SB3's bound on the pre-squash log standard deviation, 2. Every variant that describes the row as it was
+#: before then carries it.
+WIDE_STD = {"policy_kwargs": {"log_std_max": 2.0}}
 #: SHaRe-RL's BC term is Q-filtered (``share_rl_algos.baselines``); the variants below that predate the
 #: Q-filter's adoption switch it off.
-PLAIN_BC = {"bc_q_filter": False}
+PLAIN_BC = {"bc_q_filter": False, **WIDE_STD}
 #: The SHaRe-RL learner's temperature before it was capped (docs/notes.md, "Temperature and discount"):
 #: auto-tuned from 0.01 without a bound.
-AUTO_TEMPERATURE = {"ent_coef_max": None}
+AUTO_TEMPERATURE = {"ent_coef_max": None, **WIDE_STD}
 #: The temperature kept at its initial 0.01 instead of learned.
-FIXED_TEMPERATURE = {"ent_coef": 0.01, "ent_coef_max": None}
+FIXED_TEMPERATURE = {"ent_coef": 0.01, "ent_coef_max": None, **WIDE_STD}
 
 _ROWS = (
     RowConfig("SAC_dense", "SAC_dense", demos=0, interventions=False,
@@ -154,27 +158,32 @@ ROWS: dict[str, RowConfig] = {r.row: r for r in _ROWS}
 
 #: SHaRe-RL variants outside Table 1, each with one setting changed from its ``base``: the plain-BC
 #: SHaRe-RL (``SHaRe-RL_plain-bc``, the row's definition until the Q-filter won) and the RLPD presets
-#: on top of it, SHaRe-RL with a squared-error BC term or a bounded spread, and SHaRe-RL without random-shift
-#: augmentation; run by ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
+#: on top of it, the row before its actor's spread was bounded and the two changes tried on it (a squared-error
+#: BC term, the bound), and SHaRe-RL without random-shift augmentation; run by
+#: ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
 VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_plain-bc", "SHaRe-RL", algo_kwargs=dict(PLAIN_BC),
-              description="SHaRe-RL with a plain (unfiltered) BC term", base="SHaRe-RL"),
+              description="SHaRe-RL with a plain (unfiltered) BC term", base="SHaRe-RL_wide-std"),
     RowConfig("SHaRe-RL_rlpd-preset", "SHaRe-RL", algo_kwargs={**PLAIN_BC, "preset": "rlpd"},
               description="plain-BC SHaRe-RL with the RLPD paper's preset (E 10, m 2, UTD 20)",
               base="SHaRe-RL_plain-bc"),
     RowConfig("SHaRe-RL_hil-serl-preset", "SHaRe-RL", algo_kwargs={**PLAIN_BC, "preset": "hil-serl"},
               description="plain-BC SHaRe-RL with HIL-SERL's preset (E 2, UTD 1, gamma 0.97)",
               base="SHaRe-RL_plain-bc"),
+    # The row before its actor's spread was bounded; its v3 runs are the SHaRe-RL row's trained at e79732c.
+    RowConfig("SHaRe-RL_wide-std", "SHaRe-RL", algo_kwargs=dict(WIDE_STD),
+              description="SHaRe-RL as trained until its actor's spread was bounded: SB3's bound (std <= 7.4)",
+              base="SHaRe-RL"),
     # The operator's one-axis-at-a-time actions are a mix of 0 and +-1 per axis; the NLL fits a wide Gaussian
     # to that mix, the squared error only the mean (docs/notes.md, "The intervention rate").
-    RowConfig("SHaRe-RL_mse-bc", "SHaRe-RL", algo_kwargs={"bc_loss": "mse"},
+    RowConfig("SHaRe-RL_mse-bc", "SHaRe-RL", algo_kwargs={"bc_loss": "mse", **WIDE_STD},
               description="SHaRe-RL with a squared-error BC term on the policy's deterministic action instead of "
-                          "the demo action's NLL", base="SHaRe-RL"),
+                          "the demo action's NLL", base="SHaRe-RL_wide-std"),
     # The NLL keeps y and c narrow but widens x where the demos mix 0 and -1; a bound on the spread keeps the
-    # NLL (docs/notes.md, "The intervention rate").
+    # NLL. The experiment behind the row's bound (same settings as SHaRe-RL since).
     RowConfig("SHaRe-RL_std-1", "SHaRe-RL", algo_kwargs={"policy_kwargs": {"log_std_max": 0.0}},
               description="SHaRe-RL with the policy's pre-squash standard deviation bounded at 1 (SB3's bound: 7.4)",
-              base="SHaRe-RL"),
+              base="SHaRe-RL_wide-std"),
     RowConfig("SHaRe-RL_no-shift-aug", "SHaRe-RL", image_shifts=0,
               description="SHaRe-RL without random-shift augmentation (the Table-1 rows before it became the "
                           "default)", base="SHaRe-RL"),
@@ -191,7 +200,7 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
 CYCLE_TIME_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_auto-temperature", "SHaRe-RL", algo_kwargs=dict(AUTO_TEMPERATURE),
               description="SHaRe-RL as trained until its temperature was capped: auto-tuned from 0.01, no bound",
-              base="SHaRe-RL"),
+              base="SHaRe-RL_wide-std"),
     RowConfig("SHaRe-RL_fixed-temperature", "SHaRe-RL", algo_kwargs=dict(FIXED_TEMPERATURE),
               description="SHaRe-RL with the temperature fixed at 0.01 instead of auto-tuned from 0.01",
               base="SHaRe-RL_auto-temperature"),
@@ -204,10 +213,13 @@ CYCLE_TIME_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
 #: capped, and the same with the temperature fixed at 0.01; run by ``benchmarks/temperature.py`` (with
 #: ``SHaRe-RL_fixed-temperature``).
 TEMPERATURE_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
+    RowConfig("SHaRe-RL_no-interventions_wide-std", "SHaRe-RL", interventions=False, algo_kwargs=dict(WIDE_STD),
+              description="SHaRe-RL without interventions as trained until its actor's spread was bounded",
+              base="SHaRe-RL_no-interventions"),
     RowConfig("SHaRe-RL_no-interventions_auto-temperature", "SHaRe-RL", interventions=False,
               algo_kwargs=dict(AUTO_TEMPERATURE),
               description="SHaRe-RL without interventions as trained until its temperature was capped",
-              base="SHaRe-RL_no-interventions"),
+              base="SHaRe-RL_no-interventions_wide-std"),
     RowConfig("SHaRe-RL_no-interventions_fixed-temperature", "SHaRe-RL", interventions=False,
               algo_kwargs=dict(FIXED_TEMPERATURE),
               description="SHaRe-RL without interventions, temperature fixed at 0.01",

@@ -90,6 +90,11 @@ def test_variants_stay_out_of_the_table_and_change_one_setting_of_their_base():
     assert changes_from_base(get_row("SHaRe-RL_fixed-temperature_gamma-0.97")) == {"gamma": 0.97}
     assert changes_from_base(get_row("SHaRe-RL_no-interventions_fixed-temperature")) == {"ent_coef": 0.01}
     assert changes_from_base(get_row("SHaRe-RL_no-shift-aug")) == {"image_shifts": 0}
+    assert changes_from_base(get_row("SHaRe-RL_wide-std")) == {"policy_kwargs": {"log_std_max": 2.0}}
+    assert changes_from_base(get_row("SHaRe-RL_std-1")) == {"policy_kwargs": {"log_std_max": 0.0}}
+    assert changes_from_base(get_row("SHaRe-RL_mse-bc")) == {"bc_loss": "mse"}
+    # the experiment behind the row's bound trained what the row is now
+    assert settings(get_row("SHaRe-RL_std-1")) == settings(get_row("SHaRe-RL"))
     assert changes_from_base(get_row("SHaRe-RL")) == {}
     with pytest.raises(ValueError, match="shadow"):
         settings(dataclasses.replace(get_row("SHaRe-RL"), algo_kwargs={"demos": 3}))
@@ -222,7 +227,8 @@ def test_a_run_is_not_resumed_on_other_inputs_and_is_reevaluated_on_its_own(tmp_
     first = train.run("SHaRe-RL_no-vision", seed=0, profile="tiny", root=tmp_path, threads=1)
     folder = train.run_dir("SHaRe-RL_no-vision", 0, "tiny", tmp_path)
     state = json.loads((folder / "state.json").read_text())
-    asked = {"bc_coef": 1.0, "bc_q_filter": True, "ent_coef": "auto_0.01", "ent_coef_max": 0.2}
+    asked = {"bc_coef": 1.0, "bc_q_filter": True, "ent_coef": "auto_0.01", "ent_coef_max": 0.2,
+             "policy_kwargs": {"log_std_max": 0.0}}
     # no vision: no encoder, no shifts; interventions: the operator's version
     assert state["inputs"] == {"env_id": first["env_id"], "algorithm": asked, "operator": CORRECTIVE_OPERATOR_VERSION}
     trained = first["algorithm"]  # what the model trained with, the preset resolved

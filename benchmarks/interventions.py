@@ -10,6 +10,10 @@ history holds (``result.json`` once it is done). Each record names the correctiv
 the same env id and operator) and draws ``interventions_<row>.png``.
 
     python -m benchmarks.interventions --row SHaRe-RL --profile paper [--run-root runs/table1]
+
+``--compare ROW [ROW ...]`` collects nothing: it draws the stored curves of those rows on one figure
+(``interventions_compare.png``; the newest env version and operator only), per seed and their mean, e.g.
+``--compare SHaRe-RL_wide-std SHaRe-RL_std-1 SHaRe-RL``.
 """
 
 from __future__ import annotations
@@ -105,12 +109,74 @@ def plot(records: list[dict], path: Path) -> Path:
     return save_figure(fig, path)
 
 
+def plot_comparison(records: list[dict], rows: list[str], path: Path) -> Path:
+    """The intervention rate and the deterministic evaluations' success of ``rows`` against env steps, one
+    colour per row: each seed thin, the mean over seeds thick.
+
+    :raises ValueError: a row has no records.
+    """
+    from share_rl.harness.figures import save_figure  # first: it selects the Agg backend
+
+    import matplotlib.pyplot as plt
+
+    missing = [row for row in rows if not any(r["row"] == row for r in records)]
+    if missing:
+        raise ValueError(f"no stored interventions records for {missing}: collect them first with "
+                         f"`python -m benchmarks.interventions --row {missing[0]}`")
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4))
+    for row in rows:
+        rs = [r for r in records if r["row"] == row]
+        seeds = sorted({r["seed"] for r in rs})
+        color = None
+        for key, axis in (("intervention_rate", ax), ("eval_success_rate", ax2)):
+            for seed in seeds:
+                mine = sorted((r for r in rs if r["seed"] == seed), key=lambda r: r["env_steps"])
+                line, = axis.plot([r["env_steps"] for r in mine], [r[key] for r in mine], "-", lw=0.8, alpha=0.5,
+                                  color=color)
+                color = line.get_color()
+            steps = sorted({r["env_steps"] for r in rs})
+            means = [sum(r[key] for r in rs if r["env_steps"] == x) / sum(1 for r in rs if r["env_steps"] == x)
+                     for x in steps]
+            axis.plot(steps, means, "-o", ms=3, lw=2, color=color, label=f"{row} (mean of {len(seeds)} seeds)")
+    for axis, label, title in ((ax, "share of training steps the operator drove", "intervention rate"),
+                               (ax2, "success rate", "deterministic evaluations (no interventions)")):
+        axis.set_xlabel("env steps")
+        axis.set_ylabel(label)
+        axis.set_ylim(-0.02, 1.02)
+        axis.set_title(title)
+        axis.legend(fontsize=7)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def compare(rows: list[str], profile: str, results_dir: Path = RESULTS_DIR) -> Path:
+    """:func:`plot_comparison` of the stored records of ``rows`` on ``profile``, the newest env version and
+    corrective operator only, to ``interventions_compare.png``."""
+    from share_rl.results import stored_records
+    from share_rl_algos.baselines import env_id
+    from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_VERSION
+
+    newest = env_id("SHaRe-RL")
+    records = [r for r in stored_records(Path(results_dir) / "interventions.json")
+               if r["row"] in rows and r["profile"] == profile and r.get("env_id") == newest
+               and r.get("operator") == CORRECTIVE_OPERATOR_VERSION]
+    return plot_comparison(records, rows, Path(results_dir) / "interventions_compare.png")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--row", default="SHaRe-RL")
     parser.add_argument("--profile", default="paper")
     parser.add_argument("--run-root", type=Path, default=RUN_ROOT)
+    parser.add_argument("--compare", nargs="+", metavar="ROW", default=None,
+                        help="only draw the stored curves of these rows on one figure")
     args = parser.parse_args()
+    if args.compare:
+        try:
+            print("wrote", compare(args.compare, args.profile))
+        except ValueError as exc:
+            parser.error(str(exc))
+        return
     records = records_for(args.row, args.profile, args.run_root)
     if not records:
         raise SystemExit(f"no {args.row} runs with evaluations under "

@@ -413,7 +413,9 @@ def section_interventions(results_dir: Path) -> list[str]:
                      num(first["intervention_rate"], 2), num(last["intervention_rate"], 2), mark(first.get("falls")),
                      percent(first["eval_success_rate"]), percent(last["eval_success_rate"]),
                      num(last.get("ent_coef"), 3)])
-    figures: list[str] = []
+    figures = figure(results_dir, "interventions_compare.png",
+                     "intervention rate and evaluations of the rows compared (python -m benchmarks.interventions "
+                     "--compare ...)")
     for row in sorted({r.get("row", "SHaRe-RL") for r in data["records"]}):
         figures += figure(results_dir, f"interventions_{row}.png", f"{row}: intervention rate over training")
     return (["## Interventions over training", "",

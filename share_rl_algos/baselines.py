@@ -83,14 +83,23 @@ def env_id(name: str, connector: str = "handd", version: int | None = None) -> s
     return task_env_id(connector, _spec(name)["env"], version=version)
 
 
+def merge_kwargs(defaults: dict, overrides: dict) -> dict:
+    """Algorithm keyword arguments ``overrides`` over ``defaults``; ``policy_kwargs`` are merged key by key, so a
+    row that adds a policy setting keeps the learner's own (e.g. SHaRe-RL's ``log_std_max``)."""
+    merged = {**defaults, **overrides}
+    if "policy_kwargs" in defaults and "policy_kwargs" in overrides:
+        merged["policy_kwargs"] = {**defaults["policy_kwargs"], **overrides["policy_kwargs"]}
+    return merged
+
+
 def make_baseline(name: str, env: gym.Env, seed: int = 0, buffer_size: int = 20_000, **kwargs: Any):
     """The model of baseline ``name`` on ``env`` (see the module table).
 
-    :param kwargs: the algorithm's keyword arguments over the baseline's defaults; a ``policy_kwargs`` entry
-        adds to (or overrides) the policy's own (the spatial-embedding extractor).
+    :param kwargs: the algorithm's keyword arguments over the baseline's defaults (:func:`merge_kwargs`); a
+        ``policy_kwargs`` entry adds to (or overrides) the policy's own (the spatial-embedding extractor).
     """
     spec = _spec(name)
-    kwargs = {**spec["kwargs"], **kwargs}
+    kwargs = merge_kwargs(spec["kwargs"], kwargs)
     policy_kwargs = {"features_extractor_class": SpatialEmbeddingExtractor, **kwargs.pop("policy_kwargs", {})}
     demo_buffer = dict(replay_buffer_class=DemoOnlineReplayBuffer,
                        replay_buffer_kwargs={"demo_ratio": 0.5, "intervention_routing": "online+demo"})

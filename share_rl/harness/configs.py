@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
-from share_rl_algos.baselines import baseline_kwargs
+from share_rl_algos.baselines import baseline_kwargs, merge_kwargs
 
 
 @dataclass(frozen=True)
@@ -245,7 +245,7 @@ def get_row(name: str) -> RowConfig:
 
 def algorithm_settings(cfg: RowConfig) -> dict:
     """The algorithm keyword arguments a row trains with: its learner's defaults, then ``algo_kwargs``."""
-    return {**(baseline_kwargs(cfg.learner) if cfg.learner else {}), **cfg.algo_kwargs}
+    return merge_kwargs(baseline_kwargs(cfg.learner) if cfg.learner else {}, cfg.algo_kwargs)
 
 
 def settings(cfg: RowConfig) -> dict:

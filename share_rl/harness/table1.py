@@ -134,12 +134,14 @@ def exit_if_failed(name: str, failed: list[str]) -> None:
 # ---------------------------------------------------------------------------- collecting
 
 def load_results(profile: str, root: Path = RUN_ROOT) -> list[dict]:
-    """The finished runs of a profile; runs on another MP-Net than the paper's (``--net``) are not Table 1's."""
+    """The finished runs of a profile, each under the row its folder names (``<root>/<profile>/<row>/s<seed>``:
+    a run moved to the variant that now names its settings counts as that variant); runs on another MP-Net
+    than the paper's (``--net``) are not Table 1's."""
     found = []
     for path in sorted((Path(root) / profile).glob("*/s*/result.json")):
         record = json.loads(path.read_text())
         if "net" not in record:
-            found.append(record)
+            found.append({**record, "row": path.parent.parent.name})
     return found
 
 

@@ -163,6 +163,18 @@ def learner_settings(model: BaseAlgorithm) -> dict:
     return settings
 
 
+def effective_algorithm(settings: dict) -> dict:
+    """A row's algorithm settings as the model sees them: a ``policy_kwargs`` ``log_std_max`` at SB3's own bound is
+    dropped (a checkpoint from before the setting trained with that bound and recorded none), and so is an
+    empty ``policy_kwargs``."""
+    from stable_baselines3.sac.policies import LOG_STD_MAX
+
+    policy = {k: v for k, v in (settings.get("policy_kwargs") or {}).items()
+              if not (k == "log_std_max" and v == LOG_STD_MAX)}
+    out = {k: v for k, v in settings.items() if k != "policy_kwargs"}
+    return {**out, "policy_kwargs": policy} if policy else out
+
+
 def _check_resumable(cfg: RowConfig, folder: Path, inputs: dict, restart_hint: str) -> None:
     """Refuse to resume a checkpoint whose model was trained on other inputs (a row default changed since)."""
     try:
@@ -175,6 +187,9 @@ def _check_resumable(cfg: RowConfig, folder: Path, inputs: dict, restart_hint: s
         stored.setdefault("operator", UNVERSIONED_OPERATOR)  # saved before the operator was versioned
     # an input the checkpoint predates (e.g. "algorithm") is not checked: what it trained with is unknown
     inputs = {k: v for k, v in inputs.items() if k in stored}
+    if "algorithm" in inputs:
+        stored["algorithm"], inputs["algorithm"] = (effective_algorithm(stored["algorithm"]),
+                                                    effective_algorithm(inputs["algorithm"]))
     changed = {k: (stored.get(k), v) for k, v in inputs.items() if stored.get(k) != v}
     if changed:
         what = "; ".join(f"{k}: trained with {a!r}, now {b!r}" for k, (a, b) in changed.items())

@@ -75,6 +75,9 @@ class RLPDPolicy(SACPolicy):
                 or not LOG_STD_MIN < log_std_max <= LOG_STD_MAX:
             raise ValueError(f"log_std_max must be a number in ({LOG_STD_MIN}, {LOG_STD_MAX}] (SB3's bounds), got "
                              f"{log_std_max!r}")
+        if kwargs.get("use_sde") and log_std_max != LOG_STD_MAX:
+            raise ValueError(f"log_std_max={log_std_max} bounds the diagonal Gaussian's spread, which gSDE does not "
+                             "have (its noise matrix is a parameter): drop log_std_max or use_sde")
         kwargs.setdefault("net_arch", [256, 256])
         kwargs.setdefault("activation_fn", nn.SiLU)
         if kwargs.get("optimizer_class", th.optim.Adam) is th.optim.Adam:

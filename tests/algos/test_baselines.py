@@ -54,3 +54,13 @@ def test_make_baseline_adds_a_rows_policy_kwargs_to_the_extractor() -> None:
     assert model.policy.log_std_max == 0.0
     assert model.policy.features_extractor_class is SpatialEmbeddingExtractor
     assert learner_settings(model)["log_std_max"] == 0.0 and learner_settings(model)["bc_loss"] == "nll"
+
+
+def test_a_rows_policy_kwargs_keep_the_learners_own() -> None:
+    from share_rl_algos.baselines import merge_kwargs
+
+    defaults = {"bc_coef": 1.0, "policy_kwargs": {"log_std_max": 0.0}}
+    merged = merge_kwargs(defaults, {"bc_coef": 0.5, "policy_kwargs": {"net_arch": [64, 64]}})
+    assert merged == {"bc_coef": 0.5, "policy_kwargs": {"log_std_max": 0.0, "net_arch": [64, 64]}}
+    assert merge_kwargs(defaults, {"policy_kwargs": {"log_std_max": 2.0}})["policy_kwargs"] == {"log_std_max": 2.0}
+    assert defaults == {"bc_coef": 1.0, "policy_kwargs": {"log_std_max": 0.0}}  # not mutated

@@ -462,3 +462,11 @@ def test_log_std_max_bounds_the_actors_spread_and_survives_save_load(tmp_path) -
     for bad in (3.0, -25.0, "0", True):
         with pytest.raises(ValueError, match="log_std_max"):
             RLPD("MlpPolicy", env, buffer_size=100, policy_kwargs={"log_std_max": bad})
+
+
+def test_a_model_saved_without_the_bound_loads_with_sb3s_and_gsde_refuses_one(tmp_path) -> None:
+    env = gym.make("Pendulum-v1")
+    RLPD("MlpPolicy", env, buffer_size=100, seed=0).save(tmp_path / "old.zip")  # no log_std_max in policy_kwargs
+    assert RLPD.load(tmp_path / "old.zip", device="cpu").actor.log_std_max == 2.0
+    with pytest.raises(ValueError, match="gSDE"):
+        RLPD("MlpPolicy", env, buffer_size=100, use_sde=True, policy_kwargs={"log_std_max": 0.0})

@@ -246,6 +246,14 @@ def test_a_run_is_not_resumed_on_other_inputs_and_is_reevaluated_on_its_own(tmp_
     (folder / "state.json").write_text(json.dumps(
         {**state, "inputs": {"env_id": first["env_id"], "operator": CORRECTIVE_OPERATOR_VERSION}}))
     train._check_resumable(get_row("SHaRe-RL_no-vision"), folder, now, "")
+    # a checkpoint from before the spread bound trained with SB3's: resumed as the variant that names it, not
+    # as the bounded row
+    old = {k: v for k, v in asked.items() if k != "policy_kwargs"}
+    (folder / "state.json").write_text(json.dumps({**state, "inputs": {**state["inputs"], "algorithm": old}}))
+    wide = dataclasses.replace(get_row("SHaRe-RL_no-vision"), algo_kwargs={"policy_kwargs": {"log_std_max": 2.0}})
+    train._check_resumable(wide, folder, train.run_inputs(wide), "")
+    with pytest.raises(ValueError, match=r"algorithm: trained with .*now .*'log_std_max': 0.0"):
+        train._check_resumable(get_row("SHaRe-RL_no-vision"), folder, now, "")
     # ... but one from before the operator was versioned is not resumed under a versioned one
     (folder / "state.json").write_text(json.dumps({**state, "inputs": {"env_id": first["env_id"]}}))
     with pytest.raises(ValueError, match=rf"operator: trained with 'unversioned', now {CORRECTIVE_OPERATOR_VERSION}"):
@@ -297,3 +305,11 @@ def test_a_section_names_the_operator_versions_and_flags_a_mix(tmp_path):
     assert table1.operator_version({"row": "SHaRe-RL"}) == "unversioned"  # a record from before the field
     assert table1.operator_version({"row": "SHaRe-RL_no-interventions"}) is None
     assert table1.operator_version({"row": "Human"}) is None
+
+
+def test_runs_are_collected_under_the_row_their_folder_names(tmp_path):
+    for row in ("SHaRe-RL", "SHaRe-RL_wide-std"):
+        folder = tmp_path / "paper" / row / "s0"
+        folder.mkdir(parents=True)
+        (folder / "result.json").write_text(json.dumps({"row": "SHaRe-RL", "seed": 0, "success_rate": 1.0}))
+    assert sorted(r["row"] for r in table1.load_results("paper", tmp_path)) == ["SHaRe-RL", "SHaRe-RL_wide-std"]

@@ -16,8 +16,8 @@ The sampled actions are also measured under each older operator version
 The committed file measured the SHaRe-RL v3 runs corrected by operator version 2 (``runs/table1_v3``)
 and by the unversioned operator before it (kept in ``runs/table1_v3_operator1``):
 ``--run-root runs/table1_v3 runs/table1_v3_operator1 --jobs 2``; then the row with its actor's spread
-bounded, the experiment behind the bound and the row as it was before:
-``--rows SHaRe-RL SHaRe-RL_std-1 SHaRe-RL_wide-std --jobs 2``.
+bounded and the row as it was before:
+``--rows SHaRe-RL SHaRe-RL_wide-std --jobs 2`` (SHaRe-RL_std-1 trained the same settings and seeds as the row, step for step).
 
 Merges into ``benchmarks/results/intervention_triggers.json`` (a measured run's stored records, same row,
 seed, profile, env id and training operator, are replaced), one record per (run, operator, mode): ``row``,

@@ -27,7 +27,7 @@ def test_tiny_cycle_time_end_to_end(tmp_path):
                        "SHaRe-RL_fixed-temperature_gamma-0.97": {"gamma": 0.97}}
     bases = {r["variant"]: r["base"] for r in records}
     assert bases["SHaRe-RL_fixed-temperature_gamma-0.97"] == "SHaRe-RL_fixed-temperature"
-    assert bases["SHaRe-RL_auto-temperature"] == "SHaRe-RL"
+    assert bases["SHaRe-RL_auto-temperature"] == "SHaRe-RL_wide-std"  # the row before its spread was bounded
     for arm in ("SHaRe-RL_fixed-temperature", "SHaRe-RL_fixed-temperature_gamma-0.97"):
         fixed = RLPD.load(train.run_dir(arm, 0, "tiny", runs) / "model.zip", device="cpu")
         assert fixed.ent_coef_optimizer is None, arm  # not tuned (the gamma arm inherits its base's alpha)

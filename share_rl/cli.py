@@ -43,13 +43,13 @@ def list_main(argv: list[str] | None = None) -> None:
 
     argparse.ArgumentParser(description="Print the rows, profiles and environment ids").parse_args(argv)
     import share_rl_envs
-    from share_rl.harness.configs import CYCLE_TIME_VARIANTS, PROFILES, ROWS, TEMPERATURE_VARIANTS, VARIANTS
+    from share_rl.harness.configs import PROFILES, ROWS, VARIANT_TABLES
 
     print("Table-1 rows:")
     for cfg in ROWS.values():
         print(f"  {cfg.row:44s} {cfg.description}")
     print("Variants (benchmarks/ experiments):")
-    for table in (VARIANTS, CYCLE_TIME_VARIANTS, TEMPERATURE_VARIANTS):
+    for table in VARIANT_TABLES:
         for cfg in table.values():
             print(f"  {cfg.row:44s} {cfg.description}")
     print("Profiles:")

@@ -158,9 +158,8 @@ ROWS: dict[str, RowConfig] = {r.row: r for r in _ROWS}
 
 #: SHaRe-RL variants outside Table 1, each with one setting changed from its ``base``: the plain-BC
 #: SHaRe-RL (``SHaRe-RL_plain-bc``, the row's definition until the Q-filter won) and the RLPD presets
-#: on top of it, the row before its actor's spread was bounded and the two changes tried on it (a squared-error
-#: BC term, the bound), and SHaRe-RL without random-shift augmentation; run by
-#: ``benchmarks/share_rl_variants.py`` next to ``SHaRe-RL``.
+#: on top of it, and SHaRe-RL without random-shift augmentation; run by ``benchmarks/share_rl_variants.py``
+#: next to ``SHaRe-RL``.
 VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_plain-bc", "SHaRe-RL", algo_kwargs=dict(PLAIN_BC),
               description="SHaRe-RL with a plain (unfiltered) BC term", base="SHaRe-RL_wide-std"),
@@ -170,6 +169,15 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_hil-serl-preset", "SHaRe-RL", algo_kwargs={**PLAIN_BC, "preset": "hil-serl"},
               description="plain-BC SHaRe-RL with HIL-SERL's preset (E 2, UTD 1, gamma 0.97)",
               base="SHaRe-RL_plain-bc"),
+    RowConfig("SHaRe-RL_no-shift-aug", "SHaRe-RL", image_shifts=0,
+              description="SHaRe-RL without random-shift augmentation (the Table-1 rows before it became the "
+                          "default)", base="SHaRe-RL"),
+)}
+
+#: The experiments behind the SHaRe-RL actor's spread bound (docs/notes.md, "The intervention rate"), trained
+#: with ``share-rl train`` on the paper profile and measured by ``benchmarks/interventions.py`` and
+#: ``benchmarks/intervention_triggers.py``: the row as it was, and the two changes tried on it.
+SPREAD_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     # The row before its actor's spread was bounded; its v3 runs are the SHaRe-RL row's trained at e79732c.
     RowConfig("SHaRe-RL_wide-std", "SHaRe-RL", algo_kwargs=dict(WIDE_STD),
               description="SHaRe-RL as trained until its actor's spread was bounded: SB3's bound (std <= 7.4)",
@@ -184,9 +192,6 @@ VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
     RowConfig("SHaRe-RL_std-1", "SHaRe-RL", algo_kwargs={"policy_kwargs": {"log_std_max": 0.0}},
               description="SHaRe-RL with the policy's pre-squash standard deviation bounded at 1 (SB3's bound: 7.4)",
               base="SHaRe-RL_wide-std"),
-    RowConfig("SHaRe-RL_no-shift-aug", "SHaRe-RL", image_shifts=0,
-              description="SHaRe-RL without random-shift augmentation (the Table-1 rows before it became the "
-                          "default)", base="SHaRe-RL"),
 )}
 
 #: The experiments behind the SHaRe-RL learner's temperature and discount (run by
@@ -226,6 +231,9 @@ TEMPERATURE_VARIANTS: dict[str, RowConfig] = {r.row: r for r in (
               base="SHaRe-RL_no-interventions_auto-temperature"),
 )}
 
+#: Every table of variants outside Table 1.
+VARIANT_TABLES = (VARIANTS, SPREAD_VARIANTS, CYCLE_TIME_VARIANTS, TEMPERATURE_VARIANTS)
+
 #: The paper's Table 1 (real robot, 3 h budget): row -> (success %, cycle time s).
 PAPER_TABLE1: dict[str, tuple[float, float]] = {
     "SAC_dense": (5, 8.7), "HIL-SERL": (65, 7.4), "SHaRe-BC": (80, 7.4), "SHaRe-RL": (100, 3.5),
@@ -235,8 +243,8 @@ PAPER_TABLE1: dict[str, tuple[float, float]] = {
 
 
 def get_row(name: str) -> RowConfig:
-    """A Table-1 row, or one of the :data:`VARIANTS`, :data:`CYCLE_TIME_VARIANTS` or :data:`TEMPERATURE_VARIANTS`."""
-    tables = (ROWS, VARIANTS, CYCLE_TIME_VARIANTS, TEMPERATURE_VARIANTS)
+    """A Table-1 row, or a variant of one of the :data:`VARIANT_TABLES`."""
+    tables = (ROWS, *VARIANT_TABLES)
     for table in tables:
         if name in table:
             return table[name]

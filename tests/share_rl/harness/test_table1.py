@@ -13,7 +13,7 @@ from share_rl.harness.evaluation import evaluate
 from share_rl_algos.baselines import make_env
 from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_VERSION
 from share_rl_envs.registration import env_id
-from share_rl.harness.configs import (CYCLE_TIME_VARIANTS, DEFAULT_IMAGE_SHIFTS, PAPER_TABLE1, PROFILES, ROWS, TEMPERATURE_VARIANTS, VARIANTS,
+from share_rl.harness.configs import (DEFAULT_IMAGE_SHIFTS, PAPER_TABLE1, PROFILES, ROWS, VARIANT_TABLES,
                                Profile, changes_from_base, get_row, settings)
 
 # The paper's Table 1 columns (Structure, Demos, Interventions) for the learned rows.
@@ -80,7 +80,7 @@ def test_a_finished_run_resumes_without_retraining_and_refuses_to_overwrite(tmp_
 
 
 def test_variants_stay_out_of_the_table_and_change_one_setting_of_their_base():
-    tables = (VARIANTS, CYCLE_TIME_VARIANTS, TEMPERATURE_VARIANTS)
+    tables = VARIANT_TABLES
     names = [n for table in tables for n in table]
     assert len(set(names)) == len(names) and not set(names) & set(ROWS)
     assert all(cfg.base is None for cfg in ROWS.values())

@@ -429,6 +429,23 @@ def section_interventions(results_dir: Path) -> list[str]:
             + figures)
 
 
+def section_demo_actions(results_dir: Path) -> list[str]:
+    title = "What the demonstrations ask the BC term to clone"
+    if not (results_dir / "demo_actions.json").is_file():
+        return absent(title, "demo_actions", "python -m benchmarks.demo_actions")
+    data = load("demo_actions", results_dir)
+    rows = [[r["env_id"], r["axis"], r["transitions"], percent(r["zero_share"]), percent(r["full_share"]),
+             num(r["mean_abs"], 2), num(r["median_abs_when_moving"], 2)]
+            for r in sorted(data["records"], key=lambda r: (r["env_id"], r["axis"]))]
+    return (["## " + title, "",
+             "Per learned axis, the scripted expert's demo actions (normalised to [-1, 1]): the share exactly 0, "
+             "the share at full speed (|a| >= 0.999), the mean |a| and the median |a| of the steps that move the "
+             "axis. One axis at a time, as a SpaceMouse user moves, makes each axis a mix of 0 and full speed.",
+             "", source("demo_actions", data), ""]
+            + md_table(("Env", "Axis", "Transitions", "Zero [%]", "Full speed [%]", "Mean abs.",
+                        "Median abs. when moving"), rows))
+
+
 def section_intervention_triggers(results_dir: Path) -> list[str]:
     from share_rl.harness.table1 import operator_label
 
@@ -759,7 +776,7 @@ def section_faults(results_dir: Path) -> list[str]:
 
 
 SECTIONS = (section_table1, section_generalization, section_operators, section_collision, section_force_safety,
-            section_interventions, section_intervention_triggers, section_throughput, section_learning_speed,
+            section_interventions, section_intervention_triggers, section_demo_actions, section_throughput, section_learning_speed,
             section_encoder_probe, section_encoder_throughput, section_classifier, section_variants, section_cycle_time,
             section_temperature,
             section_policy_gain, section_mpnet_inference, section_quick_learning, section_faults)

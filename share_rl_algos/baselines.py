@@ -17,7 +17,9 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.monitor import Monitor
 
 from share_rl_algos.bc.share_bc import ShareBC
@@ -113,6 +115,29 @@ def make_baseline(name: str, env: gym.Env, seed: int = 0, buffer_size: int = 20_
         return RLPD("MultiInputPolicy", env, seed=seed, buffer_size=buffer_size, policy_kwargs=policy_kwargs,
                     **demo_buffer, **kwargs)
     return ShareBC("MultiInputPolicy", env, seed=seed, buffer_size=buffer_size, policy_kwargs=policy_kwargs, **kwargs)
+
+
+#: The model attributes a run record keeps as ``algorithm`` (those the algorithm has).
+RECORDED_SETTINGS = ("preset", "gamma", "tau", "batch_size", "gradient_steps", "ent_coef", "ent_coef_max",
+                     "target_entropy", "n_critics", "critic_subset", "bc_coef", "bc_q_filter", "bc_loss", "n_steps")
+
+
+#: The policy attributes a run record keeps in ``algorithm`` too (those the policy has).
+RECORDED_POLICY_SETTINGS = ("log_std_max",)
+
+
+def learner_settings(model: BaseAlgorithm) -> dict:
+    """The hyper-parameters ``model`` trains with, presets resolved: what a run records as its ``algorithm`` and what
+    a resumed checkpoint is compared on (a row's ``algo_kwargs`` leave the presets' values out)."""
+    settings = {}
+    for owner, keys in ((model, RECORDED_SETTINGS), (getattr(model, "policy", None), RECORDED_POLICY_SETTINGS)):
+        for key in keys:
+            value = getattr(owner, key, None)
+            if isinstance(value, (np.integer, np.floating, np.bool_)):
+                value = value.item()
+            if isinstance(value, (str, int, float, bool)) or value is None and hasattr(owner, key):
+                settings[key] = value
+    return settings
 
 
 def baseline_class(name: str) -> type:

@@ -37,7 +37,6 @@ from pathlib import Path
 
 import share_rl_envs  # noqa: F401  (headless GL first)
 import gymnasium as gym
-import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 
@@ -50,7 +49,7 @@ from share_rl.harness.logs import STEP_KEY, resumable_logger
 from share_rl.results import git_rev
 from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_VERSION, UNVERSIONED_OPERATOR
 from share_rl_envs.primitives import MPNet
-from share_rl_algos.baselines import BASELINES, baseline_class, env_id, make_baseline, make_env
+from share_rl_algos.baselines import BASELINES, baseline_class, env_id, learner_settings, make_baseline, make_env
 from share_rl_algos.common.callbacks import (CheckpointCallback, TaskMetricsCallback, TrainingInterrupted,
                                              has_checkpoint, remove_checkpoint, save_checkpoint, write_atomically)
 from share_rl_algos.common.callbacks import resume as resume_checkpoint
@@ -139,28 +138,6 @@ def run_inputs(cfg: RowConfig) -> dict:
     if cfg.vision:
         inputs.update(encoder=DEFAULT_WEIGHTS[-1], image_shifts=cfg.image_shifts)
     return inputs
-
-
-#: The model attributes a run record keeps as ``algorithm`` (those the algorithm has).
-RECORDED_SETTINGS = ("preset", "gamma", "tau", "batch_size", "gradient_steps", "ent_coef", "ent_coef_max",
-                     "target_entropy", "n_critics", "critic_subset", "bc_coef", "bc_q_filter", "bc_loss", "n_steps")
-
-
-#: The policy attributes a run record keeps in ``algorithm`` too (those the policy has).
-RECORDED_POLICY_SETTINGS = ("log_std_max",)
-
-
-def learner_settings(model: BaseAlgorithm) -> dict:
-    """The hyper-parameters ``model`` trained with, presets resolved (what a row's ``algo_kwargs`` leave out)."""
-    settings = {}
-    for owner, keys in ((model, RECORDED_SETTINGS), (getattr(model, "policy", None), RECORDED_POLICY_SETTINGS)):
-        for key in keys:
-            value = getattr(owner, key, None)
-            if isinstance(value, (np.integer, np.floating, np.bool_)):
-                value = value.item()
-            if isinstance(value, (str, int, float, bool)) or value is None and hasattr(owner, key):
-                settings[key] = value
-    return settings
 
 
 def effective_algorithm(settings: dict) -> dict:

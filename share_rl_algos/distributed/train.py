@@ -19,8 +19,9 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
-from share_rl_algos.baselines import make_baseline, make_env
+from share_rl_algos.baselines import learner_settings, make_baseline, make_env
 from share_rl_algos.common.callbacks import TaskMetricsCallback
+from share_rl_algos.common.checkpoint import has_checkpoint, remove_checkpoint
 from share_rl_algos.common.demos import demo_root_for, load_scripted_demos
 from share_rl_algos.distributed.trainer import DistributedTrainer
 from share_rl_algos.rlpd.rlpd import RLPD
@@ -54,6 +55,20 @@ class Progress(BaseCallback):
         return True
 
 
+def check_resumable(model, env, seed: int, run_dir: Path) -> None:
+    """Refuse to resume a checkpoint whose learner trains with other settings than the one this script builds now
+    (a default changed since it was saved, e.g. SHaRe-RL's actor-spread bound): resumed, it would go on with the old
+    ones under the new name."""
+    now = learner_settings(make_baseline(BASELINE, env, seed=seed, buffer_size=1, learning_starts=100))
+    stored = learner_settings(model)
+    changed = {k: (stored.get(k), v) for k, v in now.items() if stored.get(k) != v}
+    if changed:
+        what = "; ".join(f"{k}: trained with {a!r}, now {b!r}" for k, (a, b) in changed.items())
+        raise ValueError(f"{run_dir} cannot be resumed: its learner was trained with other settings than {BASELINE} "
+                         f"has now ({what}). Finish it from the commit it was started at, pass another --run-dir, "
+                         "or --restart to start it over")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--actors", type=int, default=2, help="simulated actors (one env each)")
@@ -69,7 +84,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--chunk-steps", type=int, default=10)
     parser.add_argument("--log-every", type=int, default=100)
     parser.add_argument("--threads", type=int, default=1, help="torch threads of the learner")
-    parser.add_argument("--resume", action="store_true", help="continue from the checkpoint in --run-dir")
+    start = parser.add_mutually_exclusive_group()
+    start.add_argument("--resume", action="store_true", help="continue from the checkpoint in --run-dir")
+    start.add_argument("--restart", action="store_true", help="delete the checkpoint in --run-dir and start over")
     args = parser.parse_args(argv)
     th.set_num_threads(args.threads)
     run_dir = args.run_dir or Path("runs") / "distributed" / f"{BASELINE}_{'vision' if args.vision else 'novision'}_s{args.seed}"
@@ -84,8 +101,14 @@ def main(argv: list[str] | None = None) -> None:
     options = dict(address=args.address, chunk_steps=args.chunk_steps, broadcast_period_s=args.broadcast_period,
                    checkpoint_path=run_dir, checkpoint_every=args.checkpoint_every, seed=args.seed,
                    name=f"sharerl-{run_dir.name}", verbose=1)
-    if args.resume and (run_dir / "model.zip").is_file():
+    if has_checkpoint(run_dir) and not (args.resume or args.restart):
+        parser.error(f"{run_dir} already holds a run; pass --resume to continue it, --restart to start it over, "
+                     "or another --run-dir")
+    if args.restart:
+        remove_checkpoint(run_dir)
+    if args.resume and has_checkpoint(run_dir):
         trainer, _ = DistributedTrainer.from_checkpoint(RLPD, run_dir, env, factories, **options)
+        check_resumable(trainer.model, env, args.seed, run_dir)
         print(f"resumed {run_dir} at {trainer.model.num_timesteps} steps (policy v{trainer.policy_version})", flush=True)
     else:
         model = make_baseline(BASELINE, env, seed=args.seed, buffer_size=args.total_steps + 1000, learning_starts=100)

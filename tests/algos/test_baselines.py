@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from share_rl_algos.baselines import BASELINES, make_baseline, make_env
+from share_rl_algos.baselines import BASELINES, learner_settings, make_baseline, make_env
 from share_rl_algos.vision.features import SpatialEmbeddingExtractor
 
 
@@ -47,8 +47,6 @@ def test_share_rl_learns_its_temperature_under_a_cap() -> None:
 
 
 def test_make_baseline_adds_a_rows_policy_kwargs_to_the_extractor() -> None:
-    from share_rl.harness.train import learner_settings
-
     env = make_env("SHaRe-RL", vision=False, training=False)
     model = make_baseline("SHaRe-RL", env, buffer_size=200, policy_kwargs={"log_std_max": 0.0})
     assert model.policy.log_std_max == 0.0

@@ -6,12 +6,14 @@ import json
 
 import pytest
 
-ray = pytest.importorskip("ray")
+from share_rl_algos.baselines import make_baseline, make_env
+from share_rl_algos.common.checkpoint import has_checkpoint, save_checkpoint
+from share_rl_algos.distributed.train import BASELINE, main
 
 
 @pytest.mark.slow
 def test_train_command_runs_and_resumes(tmp_path, capsys) -> None:
-    from share_rl_algos.distributed.train import main
+    ray = pytest.importorskip("ray")
 
     common = ["--actors", "2", "--no-vision", "--demos", "0", "--run-dir", str(tmp_path), "--checkpoint-every", "60",
               "--log-every", "60"]
@@ -30,3 +32,31 @@ def test_train_command_runs_and_resumes(tmp_path, capsys) -> None:
     assert state["distributed"]["committed_steps"] == state["num_timesteps"]
     assert all(len(x) >= 2 for x in state["distributed"]["incarnations"])
     assert "steps 60 episodes" in out
+
+
+def _saved_run(folder, **kwargs) -> None:
+    """A checkpoint of the script's learner (no vision), as a run of it leaves one, with ``kwargs`` over its own."""
+    model = make_baseline(BASELINE, make_env(BASELINE, vision=False), buffer_size=200, learning_starts=100, **kwargs)
+    save_checkpoint(model, folder, {"policy_version": 0})
+
+
+def test_train_command_refuses_to_overwrite_a_run_unless_told(tmp_path, capsys) -> None:
+    _saved_run(tmp_path)
+    with pytest.raises(SystemExit):
+        main(["--no-vision", "--demos", "0", "--run-dir", str(tmp_path), "--total-steps", "10"])
+    assert "already holds a run; pass --resume" in capsys.readouterr().err
+    assert has_checkpoint(tmp_path), "the refused command left the checkpoint alone"
+
+
+def test_train_command_refuses_a_checkpoint_trained_with_other_settings(tmp_path) -> None:
+    _saved_run(tmp_path, policy_kwargs={"log_std_max": 2.0})  # the actor-spread bound before SHaRe-RL's own
+    with pytest.raises(ValueError, match=r"log_std_max: trained with 2\.0, now 0\.0.*--restart"):
+        main(["--no-vision", "--demos", "0", "--run-dir", str(tmp_path), "--total-steps", "10", "--resume"])
+    assert has_checkpoint(tmp_path)
+
+
+def test_a_checkpoint_of_todays_learner_is_resumable(tmp_path) -> None:
+    from share_rl_algos.distributed.train import check_resumable
+
+    env = make_env(BASELINE, vision=False)
+    check_resumable(make_baseline(BASELINE, env, buffer_size=200, learning_starts=100), env, 0, tmp_path)

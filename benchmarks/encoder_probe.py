@@ -12,11 +12,19 @@ scored on held-out HanDD frames and on every test connector's frames (zero-shot)
 error (the bias a policy would park the plug at) and the share of frames with |c error| below the
 slot's ~0.7 deg yaw tolerance.
 
-    python -m benchmarks.encoder_probe [--weights A.pt B.pt ...]   # writes results/encoder_probe.json
+With ``--train-connector procedural`` the read-out is fitted instead on frames of procedurally drawn
+connectors (``share_rl_envs.sim.procedural.random_connector``, ``--per-connector`` frames each, randomized
+looks, never Wide or TwinKey nor anything like them), the encoder's own pretraining distribution. That
+asks whether the encoder's features hold a pose read-out that is the same on every connector: if such a
+read-out is unbiased on the held-out connectors, a perception module fitted the same way could give the
+policy a pose that transfers, which a head fitted on HanDD alone does not.
 
-Records: weights, pretrain (objective, data, held-out connectors, images, epochs, seed), view,
-train_connector, test_connector, train_images, test_images, probe_steps, x/y/c MAE and bias,
-c_p90_deg, c_within_tolerance.
+    python -m benchmarks.encoder_probe [--weights A.pt B.pt ...] [--train-connector handd|procedural]
+
+Writes ``results/encoder_probe.json``, replacing the records of the (weights, train connector) pairs
+measured. Records: weights, pretrain (objective, data, held-out connectors, images, epochs, seed), view,
+train_connector (with ``procedural``: train_connectors, how many were drawn), test_connector,
+train_images, test_images, probe_steps, x/y/c MAE and bias, c_p90_deg, c_within_tolerance.
 """
 
 from __future__ import annotations
@@ -36,11 +44,19 @@ from share_rl_algos.vision.resnet import DEFAULT_WEIGHTS
 import share_rl_envs  # noqa: F401  (headless GL before mujoco)
 from share_rl_envs._assets import asset_path
 from share_rl_envs.sim.insertion_sim import InsertionSim, SimConfig
+from share_rl_envs.sim.procedural import Looks, random_connector
 from share_rl_envs.sim.scene import LOCAL_VIEW, SceneConfig
 
-from share_rl.results import write_results
+from share_rl.results import merge_results
 
 YAW_TOLERANCE_DEG = 0.7  # what the HanDD slot admits (measured, issue #6 failure analysis)
+
+
+def _near_slot_frame(sim: InsertionSim, rng: np.random.Generator, size: int) -> tuple[np.ndarray, tuple]:
+    x, y, z = rng.normal(0.0, 1e-3), rng.normal(0.0, 1e-3), rng.uniform(0.3e-3, 5e-3)
+    rot = np.radians(rng.normal(0.0, [1.0, 1.0, 2.0]))
+    sim.reset((x, y, z), rot)
+    return sim.render("wrist_cam", size, size), (x * 1e3, y * 1e3, np.degrees(rot[2]))
 
 
 def collect_near_slot(n: int, seed: int, size: int = 128, connector: str = "handd",
@@ -51,13 +67,28 @@ def collect_near_slot(n: int, seed: int, size: int = 128, connector: str = "hand
     images = np.empty((n, size, size, 3), np.uint8)
     labels = np.empty((n, 3), np.float32)
     for i in range(n):
-        x, y, z = rng.normal(0.0, 1e-3), rng.normal(0.0, 1e-3), rng.uniform(0.3e-3, 5e-3)
-        rot = np.radians(rng.normal(0.0, [1.0, 1.0, 2.0]))
-        sim.reset((x, y, z), rot)
-        images[i] = sim.render("wrist_cam", size, size)
-        labels[i] = (x * 1e3, y * 1e3, np.degrees(rot[2]))
+        images[i], labels[i] = _near_slot_frame(sim, rng, size)
     sim.close()
     return images, labels
+
+
+def collect_near_slot_procedural(n: int, seed: int, per_connector: int = 40, size: int = 128,
+                                 camera_crop=LOCAL_VIEW) -> tuple[np.ndarray, np.ndarray, int]:
+    """:func:`collect_near_slot` over procedural connectors (never the held-out ones), a new one every
+    ``per_connector`` frames, each frame with randomized looks; also returns how many connectors were drawn."""
+    rng = np.random.default_rng(seed)
+    images = np.empty((n, size, size, 3), np.uint8)
+    labels = np.empty((n, 3), np.float32)
+    drawn = 0
+    for start in range(0, n, per_connector):
+        spec = random_connector(rng, name=f"procedural{drawn}")
+        sim = InsertionSim(SimConfig(scene=SceneConfig(connector=spec, camera_crop=camera_crop)))
+        looks, drawn = Looks(sim.model), drawn + 1
+        for i in range(start, min(n, start + per_connector)):
+            looks.apply(rng)
+            images[i], labels[i] = _near_slot_frame(sim, rng, size)
+        sim.close()
+    return images, labels, drawn
 
 
 def fit_readout(features: np.ndarray, labels: np.ndarray, steps: int, seed: int) -> nn.Module:
@@ -107,6 +138,10 @@ def main() -> None:
     parser.add_argument("--test-fraction", type=float, default=0.25)
     parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--seed", type=int, default=1234)
+    parser.add_argument("--train-connector", choices=("handd", "procedural"), default="handd",
+                        help="what the read-out is fitted on: HanDD frames (as the policy learns) or procedural "
+                             "connectors' (the encoder's pretraining distribution; HanDD then only scored)")
+    parser.add_argument("--per-connector", type=int, default=40, help="frames per procedural connector")
     parser.add_argument("--out", default="encoder_probe")
     args = parser.parse_args()
     records, frames = [], {}
@@ -123,15 +158,26 @@ def main() -> None:
         images, labels = frames[view]["handd"]
         n_train = int(len(images) * (1 - args.test_fraction))
         features = encode_images(encoder, images)
-        readout = fit_readout(features[:n_train], labels[:n_train], args.steps, args.seed)
+        tests = {"handd": (features[n_train:], labels[n_train:])}
+        drawn = {}
+        if args.train_connector == "procedural":
+            key = f"procedural-{view}"
+            if key not in frames:
+                frames[key] = collect_near_slot_procedural(n_train, args.seed + 100, args.per_connector,
+                                                           camera_crop=crop)
+            train_images, train_labels, count = frames[key]
+            train_features, drawn = encode_images(encoder, train_images), {"train_connectors": count}
+        else:
+            train_features, train_labels = features[:n_train], labels[:n_train]
+        readout = fit_readout(train_features, train_labels, args.steps, args.seed)
         trained = payload.get("record", {})
         base = {"weights": Path(path).name,
                 "pretrain": {"objective": trained.get("objective", "supervised"),  # the first file predates the field
                              "data": trained.get("data", "variants"), "held_out": trained.get("held_out", []),
                              **{k: trained.get(k) for k in ("images", "epochs", "seed")}},
-                "view": view, "region": "near", "train_connector": "handd", "train_images": n_train,
-                "probe_steps": args.steps, "label_std": dict(zip(("x_mm", "y_mm", "c_deg"), labels.std(0).tolist()))}
-        tests = {"handd": (features[n_train:], labels[n_train:])}
+                "view": view, "region": "near", "train_connector": args.train_connector, **drawn,
+                "train_images": len(train_labels), "probe_steps": args.steps,
+                "label_std": dict(zip(("x_mm", "y_mm", "c_deg"), train_labels.std(0).tolist()))}
         for c in args.test_connectors:
             tests[c] = (encode_images(encoder, frames[view][c][0]), frames[view][c][1])
         for connector, (feats, labs) in tests.items():
@@ -140,7 +186,9 @@ def main() -> None:
             print({k: (round(v, 3) if isinstance(v, float) else v) for k, v in record.items() if k != "label_std"},
                   flush=True)
             records.append(record)
-    print("wrote", write_results(args.out, records))
+    measured = {(r["weights"], r["train_connector"]) for r in records}
+    merge_results(args.out, records, lambda r: (r["weights"], r.get("train_connector", "handd")) in measured)
+    print("merged", len(records), f"records into {args.out}.json")
 
 
 if __name__ == "__main__":

@@ -575,22 +575,34 @@ def temperature_text(algorithm: dict | None) -> str:
 def section_encoder_probe(results_dir: Path) -> list[str]:
     data = load("encoder_probe", results_dir)
     rows = [[f"`{r['weights']}`", r["pretrain"]["objective"], r["pretrain"].get("data", "variants"),
-             listed(r["pretrain"].get("held_out") or ["-"]), r.get("view", "full"), r.get("test_connector", "handd"),
+             listed(r["pretrain"].get("held_out") or ["-"]), r.get("view", "full"), _fitted_on(r),
+             r.get("test_connector", "handd"),
              num(r["x_mae_mm"], 3), num(r["y_mae_mm"], 3), num(r["c_mae_deg"], 3),
              " / ".join(num(r.get(k), 2) for k in ("x_bias_mm", "y_bias_mm", "c_bias_deg")),
              num(100 * r["c_within_tolerance"], 1)]
-            for r in data["records"]]
+            for r in sorted(data["records"], key=lambda r: r.get("train_connector", "handd") != "handd")]
     first = data["records"][0]
     return (["## Encoder probe", "",
              "How well a fresh spatial-embedding head reads the plug's near-slot pose from frozen encoder "
-             f"features: fitted on {first['train_images']} HanDD frames, scored on held-out HanDD frames and, "
-             "zero-shot, on the test connectors (`python -m benchmarks.encoder_probe`). Bias: the mean error, "
-             "where a policy reading these features would park the plug. Yaw within tolerance: |yaw error| "
-             "below the slot's ~0.7 deg yaw tolerance. Held out: connectors the encoder's pretraining never "
-             "drew.", "", source("encoder_probe", data), ""]
-            + md_table(("Weights", "Pretraining", "Data", "Held out", "View", "Test connector", "x MAE [mm]",
+             f"features: fitted on {first['train_images']} HanDD frames (as the policy learns, on HanDD alone), "
+             "scored on held-out HanDD frames and, zero-shot, on the test connectors (`python -m "
+             "benchmarks.encoder_probe`). Rows fitted on procedural connectors (`--train-connector procedural`, "
+             "the encoder's pretraining distribution, never Wide or TwinKey) ask whether the features hold a pose "
+             "read-out that is the same on every connector. Bias: the mean error, where a policy reading these "
+             "features would park the plug. Yaw within tolerance: |yaw error| below the slot's ~0.7 deg yaw "
+             "tolerance. Held out: connectors the encoder's pretraining never drew.", "",
+             source("encoder_probe", data), ""]
+            + md_table(("Weights", "Pretraining", "Data", "Held out", "View", "Read-out fitted on", "Test connector",
+                        "x MAE [mm]",
                         "y MAE [mm]", "yaw MAE [deg]", "bias x / y [mm] / yaw [deg]", "yaw within tolerance [%]"),
                        rows))
+
+
+def _fitted_on(record: dict) -> str:
+    """What an encoder-probe read-out was fitted on: HanDD, or procedural connectors (how many)."""
+    if record.get("train_connector", "handd") == "handd":
+        return "HanDD"
+    return f"{record.get('train_connectors', '?')} procedural connectors"
 
 
 def section_encoder_throughput(results_dir: Path) -> list[str]:

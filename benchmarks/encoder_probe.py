@@ -24,7 +24,8 @@ policy a pose that transfers, which a head fitted on HanDD alone does not.
 Writes ``results/encoder_probe.json``, replacing the records of the (weights, train connector) pairs
 measured. Records: weights, pretrain (objective, data, held-out connectors, images, epochs, seed), view,
 train_connector (with ``procedural``: train_connectors, how many were drawn), test_connector,
-train_images, test_images, probe_steps, x/y/c MAE and bias, c_p90_deg, c_within_tolerance.
+train_images, test_images, probe_steps, label_std (of the read-out's training labels), x/y/c MAE and
+bias, c_p90_deg, c_within_tolerance, git_rev (the commit that measured the record).
 """
 
 from __future__ import annotations
@@ -44,7 +45,8 @@ from share_rl_algos.vision.resnet import DEFAULT_WEIGHTS
 import share_rl_envs  # noqa: F401  (headless GL before mujoco)
 from share_rl_envs._assets import asset_path
 from share_rl_envs.sim.insertion_sim import InsertionSim, SimConfig
-from share_rl_envs.sim.procedural import Looks, random_connector
+from share_rl_envs.sim.connectors import CONNECTORS
+from share_rl_envs.sim.procedural import HELD_OUT, Looks, random_connector
 from share_rl_envs.sim.scene import LOCAL_VIEW, SceneConfig
 
 from share_rl.results import merge_results
@@ -73,17 +75,21 @@ def collect_near_slot(n: int, seed: int, size: int = 128, connector: str = "hand
 
 
 def collect_near_slot_procedural(n: int, seed: int, per_connector: int = 40, size: int = 128,
-                                 camera_crop=LOCAL_VIEW) -> tuple[np.ndarray, np.ndarray, int]:
-    """:func:`collect_near_slot` over procedural connectors (never the held-out ones), a new one every
-    ``per_connector`` frames, each frame with randomized looks; also returns how many connectors were drawn."""
+                                 camera_crop=LOCAL_VIEW, held_out=HELD_OUT) -> tuple[np.ndarray, np.ndarray, list]:
+    """:func:`collect_near_slot` over procedural connectors (never one like ``held_out``), a new one every
+    ``per_connector`` frames, each frame with randomized looks (:class:`~share_rl_envs.sim.procedural.Looks`,
+    the camera's mounting jitter included, as in the encoder's pretraining); also returns the connectors drawn."""
+    if per_connector < 1:
+        raise ValueError(f"per_connector must be >= 1 frame per connector, got {per_connector}")
     rng = np.random.default_rng(seed)
     images = np.empty((n, size, size, 3), np.uint8)
     labels = np.empty((n, 3), np.float32)
-    drawn = 0
+    drawn = []
     for start in range(0, n, per_connector):
-        spec = random_connector(rng, name=f"procedural{drawn}")
+        spec = random_connector(rng, held_out, name=f"procedural{len(drawn)}")
         sim = InsertionSim(SimConfig(scene=SceneConfig(connector=spec, camera_crop=camera_crop)))
-        looks, drawn = Looks(sim.model), drawn + 1
+        looks = Looks(sim.model)
+        drawn.append(spec)
         for i in range(start, min(n, start + per_connector)):
             looks.apply(rng)
             images[i], labels[i] = _near_slot_frame(sim, rng, size)
@@ -144,6 +150,8 @@ def main() -> None:
     parser.add_argument("--per-connector", type=int, default=40, help="frames per procedural connector")
     parser.add_argument("--out", default="encoder_probe")
     args = parser.parse_args()
+    if args.per_connector < 1:
+        parser.error(f"--per-connector must be >= 1, got {args.per_connector}")
     records, frames = [], {}
     for path in args.weights:
         t0 = time.perf_counter()
@@ -163,10 +171,12 @@ def main() -> None:
         if args.train_connector == "procedural":
             key = f"procedural-{view}"
             if key not in frames:
+                tested = tuple(CONNECTORS[c] for c in args.test_connectors if c != "handd")
+                held_out = HELD_OUT + tuple(c for c in tested if c not in HELD_OUT)
                 frames[key] = collect_near_slot_procedural(n_train, args.seed + 100, args.per_connector,
-                                                           camera_crop=crop)
-            train_images, train_labels, count = frames[key]
-            train_features, drawn = encode_images(encoder, train_images), {"train_connectors": count}
+                                                           camera_crop=crop, held_out=held_out)
+            train_images, train_labels, connectors = frames[key]
+            train_features, drawn = encode_images(encoder, train_images), {"train_connectors": len(connectors)}
         else:
             train_features, train_labels = features[:n_train], labels[:n_train]
         readout = fit_readout(train_features, train_labels, args.steps, args.seed)
@@ -187,7 +197,8 @@ def main() -> None:
                   flush=True)
             records.append(record)
     measured = {(r["weights"], r["train_connector"]) for r in records}
-    merge_results(args.out, records, lambda r: (r["weights"], r.get("train_connector", "handd")) in measured)
+    merge_results(args.out, records, lambda r: (r["weights"], r.get("train_connector", "handd")) in measured,
+                  record_git_rev=True)
     print("merged", len(records), f"records into {args.out}.json")
 
 

@@ -579,9 +579,9 @@ def section_encoder_probe(results_dir: Path) -> list[str]:
              r.get("test_connector", "handd"),
              num(r["x_mae_mm"], 3), num(r["y_mae_mm"], 3), num(r["c_mae_deg"], 3),
              " / ".join(num(r.get(k), 2) for k in ("x_bias_mm", "y_bias_mm", "c_bias_deg")),
-             num(100 * r["c_within_tolerance"], 1)]
+             num(100 * r["c_within_tolerance"], 1), f"`{r['git_rev'][:7]}`" if r.get("git_rev") else "-"]
             for r in sorted(data["records"], key=lambda r: r.get("train_connector", "handd") != "handd")]
-    first = data["records"][0]
+    first = next((r for r in data["records"] if r.get("train_connector", "handd") == "handd"), data["records"][0])
     return (["## Encoder probe", "",
              "How well a fresh spatial-embedding head reads the plug's near-slot pose from frozen encoder "
              f"features: fitted on {first['train_images']} HanDD frames (as the policy learns, on HanDD alone), "
@@ -594,8 +594,8 @@ def section_encoder_probe(results_dir: Path) -> list[str]:
              source("encoder_probe", data), ""]
             + md_table(("Weights", "Pretraining", "Data", "Held out", "View", "Read-out fitted on", "Test connector",
                         "x MAE [mm]",
-                        "y MAE [mm]", "yaw MAE [deg]", "bias x / y [mm] / yaw [deg]", "yaw within tolerance [%]"),
-                       rows))
+                        "y MAE [mm]", "yaw MAE [deg]", "bias x / y [mm] / yaw [deg]", "yaw within tolerance [%]",
+                        "Measured at"), rows))
 
 
 def _fitted_on(record: dict) -> str:

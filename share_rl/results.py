@@ -125,15 +125,26 @@ def same_runs(records: list[dict], keys: tuple[str, ...]) -> Callable[[dict], bo
 
 
 def merge_results(name: str, records: list[dict], replaces: Callable[[dict], bool],
-                  results_dir: Path | None = None) -> list[dict]:
+                  results_dir: Path | None = None, record_git_rev: bool = False) -> list[dict]:
     """Add ``records`` to ``<results_dir>/<name>.json``, dropping the stored records ``replaces`` picks
     (the runs these supersede); returns the merged records (nothing is written when they are empty).
 
     Read, merge and write happen under a lock, so benchmarks merging into one file at the same time
-    (two ``policy_gain`` runs, say) do not drop each other's records."""
+    (two ``policy_gain`` runs, say) do not drop each other's records.
+
+    :param record_git_rev: give each record its own ``git_rev`` (new ones this checkout's, kept ones without
+        the field the file's until now), since the file's ``git_rev`` names only the last writer's commit.
+    """
     folder = Path(results_dir) if results_dir is not None else RESULTS_DIR
+    path = folder / f"{name}.json"
     with _exclusive(folder, name):
-        merged = [r for r in stored_records(folder / f"{name}.json") if not replaces(r)] + list(records)
+        stored = json.loads(path.read_text()) if path.is_file() else {"records": []}
+        kept = [r for r in stored["records"] if not replaces(r)]
+        if record_git_rev:
+            kept = [{"git_rev": stored.get("git_rev", "unknown"), **r} for r in kept]
+            rev = git_rev()
+            records = [{"git_rev": rev, **r} for r in records]
+        merged = kept + list(records)
         if merged:
             write_results(name, merged, folder)
     return merged

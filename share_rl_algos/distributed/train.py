@@ -4,7 +4,7 @@ Same model, demos and operator as ``benchmarks/quick_learning.py`` (RLPD share-r
 term, 20 scripted demos, corrective scripted operator, ``online+demo`` routing); the actors
 collect, the learner (this process) trains and checkpoints every ``--checkpoint-every`` steps.
 
-    python -m share_rl_algos.distributed.train --actors 2 --total-steps 6000 [--no-vision] [--resume]
+    python -m share_rl_algos.distributed.train --actors 2 --total-steps 6000 [--no-vision] [--resume | --restart]
     python -m share_rl_algos.distributed.train --address head-node:6379 --actors 8 ...   # a cluster
 """
 
@@ -25,6 +25,8 @@ from share_rl_algos.common.checkpoint import has_checkpoint, remove_checkpoint
 from share_rl_algos.common.demos import demo_root_for, load_scripted_demos
 from share_rl_algos.distributed.trainer import DistributedTrainer
 from share_rl_algos.rlpd.rlpd import RLPD
+from share_rl_algos.vision.resnet import DEFAULT_WEIGHTS
+from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_VERSION
 from share_rl_envs.registration import env_id
 
 BASELINE = "SHaRe-RL"
@@ -55,16 +57,25 @@ class Progress(BaseCallback):
         return True
 
 
-def check_resumable(model, env, seed: int, run_dir: Path) -> None:
-    """Refuse to resume a checkpoint whose learner trains with other settings than the one this script builds now
-    (a default changed since it was saved, e.g. SHaRe-RL's actor-spread bound): resumed, it would go on with the old
-    ones under the new name."""
-    now = learner_settings(make_baseline(BASELINE, env, seed=seed, buffer_size=1, learning_starts=100))
+def run_inputs(vision: bool) -> dict:
+    """What this command's runs train on besides the learner's settings: env id, operator version, encoder."""
+    return {"env_id": ENV_ID, "operator": CORRECTIVE_OPERATOR_VERSION,
+            "encoder": DEFAULT_WEIGHTS[-1] if vision else None}
+
+
+def check_resumable(model, env, state: dict, inputs: dict, run_dir: Path) -> None:
+    """Refuse to resume a checkpoint trained on other inputs (``state["inputs"]``, when it recorded them) or whose
+    learner has other recorded settings (:func:`~share_rl_algos.baselines.learner_settings`) than the one this
+    command builds now, e.g. after a default changed (SHaRe-RL's actor-spread bound): resumed, it would go on
+    with the old ones under the new name."""
+    now = learner_settings(make_baseline(BASELINE, env, seed=None, buffer_size=1, learning_starts=100))
     stored = learner_settings(model)
     changed = {k: (stored.get(k), v) for k, v in now.items() if stored.get(k) != v}
+    trained_on = state.get("inputs") or {}
+    changed.update({k: (trained_on[k], v) for k, v in inputs.items() if k in trained_on and trained_on[k] != v})
     if changed:
         what = "; ".join(f"{k}: trained with {a!r}, now {b!r}" for k, (a, b) in changed.items())
-        raise ValueError(f"{run_dir} cannot be resumed: its learner was trained with other settings than {BASELINE} "
+        raise ValueError(f"{run_dir} cannot be resumed: it was trained with other settings than {BASELINE} "
                          f"has now ({what}). Finish it from the commit it was started at, pass another --run-dir, "
                          "or --restart to start it over")
 
@@ -90,6 +101,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     th.set_num_threads(args.threads)
     run_dir = args.run_dir or Path("runs") / "distributed" / f"{BASELINE}_{'vision' if args.vision else 'novision'}_s{args.seed}"
+    if has_checkpoint(run_dir) and not (args.resume or args.restart):
+        parser.error(f"{run_dir} already holds a run; pass --resume to continue it, --restart to start it over, "
+                     "or another --run-dir")
     encoder = None
     if args.vision:
         from share_rl_algos.vision import load_encoder
@@ -98,17 +112,18 @@ def main(argv: list[str] | None = None) -> None:
     env = make_env(BASELINE, vision=args.vision, training=True, seed=args.seed, encoder=encoder)  # spaces only
     factories = [functools.partial(make_env, BASELINE, vision=args.vision, training=True, seed=args.seed + 1 + i)
                  for i in range(args.actors)]
+    inputs = run_inputs(args.vision)
     options = dict(address=args.address, chunk_steps=args.chunk_steps, broadcast_period_s=args.broadcast_period,
                    checkpoint_path=run_dir, checkpoint_every=args.checkpoint_every, seed=args.seed,
-                   name=f"sharerl-{run_dir.name}", verbose=1)
-    if has_checkpoint(run_dir) and not (args.resume or args.restart):
-        parser.error(f"{run_dir} already holds a run; pass --resume to continue it, --restart to start it over, "
-                     "or another --run-dir")
+                   name=f"sharerl-{run_dir.name}", verbose=1, run_inputs=inputs)
     if args.restart:
         remove_checkpoint(run_dir)
     if args.resume and has_checkpoint(run_dir):
-        trainer, _ = DistributedTrainer.from_checkpoint(RLPD, run_dir, env, factories, **options)
-        check_resumable(trainer.model, env, args.seed, run_dir)
+        trainer, state = DistributedTrainer.from_checkpoint(RLPD, run_dir, env, factories, **options)
+        try:
+            check_resumable(trainer.model, env, state, inputs, run_dir)
+        except ValueError as error:
+            parser.error(str(error))
         print(f"resumed {run_dir} at {trainer.model.num_timesteps} steps (policy v{trainer.policy_version})", flush=True)
     else:
         model = make_baseline(BASELINE, env, seed=args.seed, buffer_size=args.total_steps + 1000, learning_starts=100)

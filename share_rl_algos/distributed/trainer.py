@@ -97,6 +97,8 @@ class DistributedTrainer:
     :param stall_timeout_s: an actor that answers none of its requests for this long (stuck in
         ``env.step``) is killed and restarted like a crashed one (``None``: wait forever).
     :param verbose: 1 prints actor restarts and broadcasts.
+    :param run_inputs: JSON-serialisable facts about what the run trains on (env id, operator version, encoder
+        weights, ...), kept in every checkpoint's ``state.json`` as ``inputs`` for a resuming caller to check.
     """
 
     def __init__(self, model: OffPolicyAlgorithm, env_factories: Sequence[EnvFactory | Sequence[EnvFactory]], *,
@@ -106,7 +108,8 @@ class DistributedTrainer:
                  checkpoint_path: str | Path | None = None, checkpoint_every: int | None = None,
                  max_actor_restarts: int = 10, actor_num_cpus: float = 1.0, name: str = "share_rl",
                  detached: bool = False, seed: int | None = 0, deterministic: bool = False, policy_version: int = 0,
-                 start_timeout_s: float = 120.0, stall_timeout_s: float | None = 300.0, verbose: int = 0) -> None:
+                 start_timeout_s: float = 120.0, stall_timeout_s: float | None = 300.0, verbose: int = 0,
+                 run_inputs: dict[str, Any] | None = None) -> None:
         if not isinstance(model, OffPolicyAlgorithm):
             raise TypeError(f"distributed training needs an SB3 off-policy algorithm, got {type(model).__name__}")
         if type(model).predict is not BaseAlgorithm.predict:
@@ -139,6 +142,7 @@ class DistributedTrainer:
         self.max_actor_restarts, self.actor_num_cpus = int(max_actor_restarts), float(actor_num_cpus)
         self.name, self.detached, self.seed, self.deterministic = name, bool(detached), seed, bool(deterministic)
         self.start_timeout_s, self.verbose = float(start_timeout_s), int(verbose)
+        self.run_inputs = dict(run_inputs) if run_inputs is not None else None
         self.stall_timeout_s = None if stall_timeout_s is None else float(stall_timeout_s)
         self.policy_version = int(policy_version)
         self.assembler = EpisodeAssembler()
@@ -305,7 +309,10 @@ class DistributedTrainer:
             raise ValueError("no checkpoint path: pass one or set checkpoint_path")
         distributed = {**self.stats(), "incarnations": self.incarnations, "steps_since_train": self._steps_since_train,
                        "episodes_since_train": self._episodes_since_train}
-        return save_checkpoint(self.model, path, {"policy_version": self.policy_version, "distributed": distributed})
+        extra = {"policy_version": self.policy_version, "distributed": distributed}
+        if self.run_inputs is not None:
+            extra["inputs"] = self.run_inputs
+        return save_checkpoint(self.model, path, extra)
 
     def stats(self) -> dict[str, Any]:
         """Counters: policy version, actors alive, restarts, committed / discarded steps and episodes."""

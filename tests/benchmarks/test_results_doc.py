@@ -119,3 +119,21 @@ def test_operators_section_marks_the_privileged_row_and_old_cycle_times(tmp_path
     assert "| `oracle` (privileged) | ShareRL/HanDD-AMP-v1 | `adaptive` | 2 | 100 | 3.25 | 3.25 | 6.90 | - | - | - |" in section
     assert "before v2 `cycle_time` ran to the episode end" in section
     assert "`oracle`: privileged, never a learned row." in section
+
+
+def test_encoder_probe_section_says_what_each_readout_was_fitted_on(tmp_path):
+    """HanDD read-outs first, then the procedural ones with their connector count; the intro's frame count is a
+    HanDD read-out's even when a procedural record comes first in the file."""
+    scores = {"x_mae_mm": 0.1, "y_mae_mm": 0.2, "c_mae_deg": 0.3, "x_bias_mm": 0.01, "y_bias_mm": -0.02,
+              "c_bias_deg": 0.03, "c_within_tolerance": 0.9}
+    pretrain = {"objective": "supervised", "data": "procedural", "held_out": ["wide", "twin_key"]}
+    _write(tmp_path, "encoder_probe", [
+        {"weights": "enc.pt", "pretrain": pretrain, "view": "local", "train_connector": "procedural",
+         "train_connectors": 75, "train_images": 2000, "test_connector": "wide", "git_rev": "abcdef0123", **scores},
+        {"weights": "enc.pt", "pretrain": pretrain, "view": "local", "train_images": 3000, "test_connector": "wide",
+         **scores}])
+    text = "\n".join(results_doc.section_encoder_probe(tmp_path))
+    assert "fitted on 3000 HanDD frames" in text
+    handd = text.index("| `enc.pt` | supervised | procedural | wide, twin_key | local | HanDD | wide |")
+    procedural = text.index("| local | 75 procedural connectors | wide |")
+    assert handd < procedural and "| `abcdef0` |" in text[procedural:]

@@ -72,3 +72,14 @@ def test_git_rev_is_dirty_for_code_changes_but_not_for_rewritten_results(tmp_pat
     assert _results.git_rev() == clean
     (tmp_path / "code.py").write_text("x = 2\n")
     assert _results.git_rev() == clean + "+dirty"
+
+
+def test_merge_can_give_each_record_the_commit_that_measured_it(tmp_path, monkeypatch) -> None:
+    monkeypatch.setattr(_results, "git_rev", lambda: "first")
+    _results.merge_results("demo", [{"id": 0}, {"id": 1}], lambda r: False, tmp_path)  # no per-record revs yet
+    monkeypatch.setattr(_results, "git_rev", lambda: "second")
+    merged = _results.merge_results("demo", [{"id": 1}], lambda r: r["id"] == 1, tmp_path, record_git_rev=True)
+    assert merged == [{"git_rev": "first", "id": 0}, {"git_rev": "second", "id": 1}]
+    monkeypatch.setattr(_results, "git_rev", lambda: "third")
+    merged = _results.merge_results("demo", [{"id": 2}], lambda r: False, tmp_path, record_git_rev=True)
+    assert [r["git_rev"] for r in merged] == ["first", "second", "third"], "a kept record keeps its own commit"

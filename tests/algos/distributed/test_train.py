@@ -8,7 +8,7 @@ import pytest
 
 from share_rl_algos.baselines import make_baseline, make_env
 from share_rl_algos.common.checkpoint import has_checkpoint, save_checkpoint
-from share_rl_algos.distributed.train import BASELINE, main
+from share_rl_algos.distributed.train import BASELINE, main, run_inputs
 
 
 @pytest.mark.slow
@@ -34,29 +34,47 @@ def test_train_command_runs_and_resumes(tmp_path, capsys) -> None:
     assert "steps 60 episodes" in out
 
 
-def _saved_run(folder, **kwargs) -> None:
-    """A checkpoint of the script's learner (no vision), as a run of it leaves one, with ``kwargs`` over its own."""
+def _saved_run(folder, inputs: dict | None = None, **kwargs) -> None:
+    """A checkpoint of the command's learner (no vision), as a run of it leaves one, with ``kwargs`` over its own."""
     model = make_baseline(BASELINE, make_env(BASELINE, vision=False), buffer_size=200, learning_starts=100, **kwargs)
-    save_checkpoint(model, folder, {"policy_version": 0})
+    save_checkpoint(model, folder, {"policy_version": 3, "inputs": inputs if inputs is not None else run_inputs(False)})
+
+
+COMMON = ["--no-vision", "--demos", "0", "--total-steps", "0"]  # nothing to train: no Ray needed
 
 
 def test_train_command_refuses_to_overwrite_a_run_unless_told(tmp_path, capsys) -> None:
     _saved_run(tmp_path)
     with pytest.raises(SystemExit):
-        main(["--no-vision", "--demos", "0", "--run-dir", str(tmp_path), "--total-steps", "10"])
+        main([*COMMON, "--run-dir", str(tmp_path)])
     assert "already holds a run; pass --resume" in capsys.readouterr().err
     assert has_checkpoint(tmp_path), "the refused command left the checkpoint alone"
 
 
-def test_train_command_refuses_a_checkpoint_trained_with_other_settings(tmp_path) -> None:
-    _saved_run(tmp_path, policy_kwargs={"log_std_max": 2.0})  # the actor-spread bound before SHaRe-RL's own
-    with pytest.raises(ValueError, match=r"log_std_max: trained with 2\.0, now 0\.0.*--restart"):
-        main(["--no-vision", "--demos", "0", "--run-dir", str(tmp_path), "--total-steps", "10", "--resume"])
+def test_a_checkpoint_of_todays_learner_resumes(tmp_path, capsys) -> None:
+    _saved_run(tmp_path)
+    main([*COMMON, "--run-dir", str(tmp_path), "--resume"])
+    assert f"resumed {tmp_path} at 0 steps (policy v3)" in capsys.readouterr().out
+
+
+def test_restart_starts_the_run_over(tmp_path, capsys) -> None:
+    _saved_run(tmp_path)
+    main([*COMMON, "--run-dir", str(tmp_path), "--restart"])
+    out = capsys.readouterr().out
+    assert "resumed" not in out and not has_checkpoint(tmp_path), "the old checkpoint is gone, nothing trained yet"
+
+
+@pytest.mark.parametrize("kwargs, inputs, changed", [
+    # the actor-spread bound before SHaRe-RL's own
+    ({"policy_kwargs": {"log_std_max": 2.0}}, None, "(log_std_max: trained with 2.0, now 0.0)"),
+    ({}, {**run_inputs(False), "env_id": "ShareRL/HanDD-AMP-v2"},
+     f"(env_id: trained with 'ShareRL/HanDD-AMP-v2', now '{run_inputs(False)['env_id']}')"),
+])
+def test_train_command_refuses_a_checkpoint_trained_with_other_settings(tmp_path, capsys, kwargs, inputs,
+                                                                       changed) -> None:
+    _saved_run(tmp_path, inputs, **kwargs)
+    with pytest.raises(SystemExit):
+        main([*COMMON, "--run-dir", str(tmp_path), "--resume"])
+    err = capsys.readouterr().err
+    assert "cannot be resumed" in err and changed in err and "--restart" in err
     assert has_checkpoint(tmp_path)
-
-
-def test_a_checkpoint_of_todays_learner_is_resumable(tmp_path) -> None:
-    from share_rl_algos.distributed.train import check_resumable
-
-    env = make_env(BASELINE, vision=False)
-    check_resumable(make_baseline(BASELINE, env, buffer_size=200, learning_starts=100), env, 0, tmp_path)

@@ -28,8 +28,11 @@ class PeriodicEval(BaseCallback):
     :param worker: evaluate in this worker process while training goes on
         (:class:`~share_rl.harness.eval_worker.EvaluationWorker`); ``None``: in place, training waits. With a
         worker an entry is appended when its result arrives; its ``env_steps`` are those of the evaluated
-        policy, its ``wall_time_s`` the run's clock at the arrival, and a run stopped at
-        ``stop_at_success`` has trained on past the evaluated step until the result came back.
+        policy, its ``wall_time_s`` the run's clock at the arrival. A run stopped at ``stop_at_success``
+        has trained on past the evaluated step until the result came back; its policy's weights are then
+        set back to those the worker evaluated (:attr:`stopped_at` names that step), so that the stopped
+        model, its checkpoint and its final evaluation are the policy that reached the target, as in
+        place (the replay buffer, optimizers and step count keep the later steps).
     :param pending: training-side fields of evaluations a checkpoint left outstanding (``pending()``);
         :meth:`resubmit` sends them again once the resumed model is at their step.
     """
@@ -45,7 +48,10 @@ class PeriodicEval(BaseCallback):
         self.metrics, self.history = metrics, history
         self.worker = worker
         self._pending: dict[int, dict] = {int(p["env_steps"]): dict(p) for p in (pending or [])}
+        self._snapshots: dict[int, dict] = {}  # the weights sent to the worker, while a stop may need them
         self._reached = False
+        #: The env step of the evaluation that reached ``stop_at_success`` (``None``: not reached).
+        self.stopped_at: int | None = None
         self.start = time.perf_counter() - wall_offset
         self.interventions = self.steps = 0
 
@@ -77,6 +83,8 @@ class PeriodicEval(BaseCallback):
 
     def _send(self, n: int) -> None:
         if self.worker is not None:
+            if self.stop_at_success is not None:
+                self._snapshots[n] = {k: v.detach().clone() for k, v in self.model.policy.state_dict().items()}
             self.worker.submit(n, self.model.policy)
         else:
             self._record(n, evaluate(model_policy(self.model), self.eval_env, self.episodes, self.seed))
@@ -103,6 +111,7 @@ class PeriodicEval(BaseCallback):
 
     def _record(self, n: int, result: dict) -> None:
         fields = self._pending.pop(n)
+        snapshot = self._snapshots.pop(n, None)
         if self._reached:  # sent before the target's result came back: the in-place run never took these
             return
         result.update(fields, wall_time_s=self.wall_time(), peak_rss_mb=peak_rss_mb())
@@ -116,7 +125,11 @@ class PeriodicEval(BaseCallback):
               f"of {result['train_episodes']} episodes, interventions {100 * result['intervention_rate']:.0f} % of steps | "
               f"wall {result['wall_time_s']:.0f} s, peak RSS {result['peak_rss_mb']:.0f} MB", flush=True)
         if self.stop_at_success is not None and result["success_rate"] >= self.stop_at_success:
-            self._reached = True
+            self._reached, self.stopped_at = True, n
+            if snapshot is not None and n != self.model.num_timesteps:
+                self.model.policy.load_state_dict(snapshot)
+                print(f"[{self.name}] trained on to {self.model.num_timesteps} env steps while the worker evaluated; "
+                      f"the policy is set back to its weights at {n}", flush=True)
 
 
 class WallBudget(BaseCallback):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 
 import pytest
+import torch as th
 from stable_baselines3.common.logger import configure
 
 from share_rl.harness import train
@@ -135,3 +136,38 @@ def test_with_a_worker_a_run_stops_at_the_evaluation_that_reached_the_target_and
         assert not step(120, arrived=1) and worker.sent == []  # reached: nothing more is sent
     evaluator.flush()
     assert [h["env_steps"] for h in history] == [60] and evaluator.pending() == []
+
+
+def test_a_run_stopped_by_a_worker_result_gets_back_the_weights_that_reached_the_target():
+    """Training went on while the worker evaluated; the stopped model is the evaluated policy, as in place."""
+    model, history = _model(), []
+    worker = _ScriptedWorker({60: 1.0})
+    evaluator = PeriodicEval("t", None, 60, 1, 0, TaskMetricsCallback(), history, 0.0, stop_at_success=0.95,
+                             worker=worker)
+    evaluator.init_callback(model)
+    evaluator.update_locals({"infos": [{}]})
+    model.num_timesteps = 60
+    assert evaluator.on_step()
+    evaluated = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    with th.no_grad():  # the gradient steps taken while the worker evaluated
+        for p in model.policy.parameters():
+            p.add_(1.0)
+    model.num_timesteps, worker.arrived = 75, 1
+    assert not evaluator.on_step()
+    assert evaluator.stopped_at == 60 and model.num_timesteps == 75
+    now = model.policy.state_dict()
+    assert all(th.equal(now[k], v) for k, v in evaluated.items()), "the policy is the one the worker scored"
+
+
+def test_a_result_that_arrives_at_its_own_step_changes_no_weights():
+    model, history = _model(), []
+    evaluator = PeriodicEval("t", None, 60, 1, 0, TaskMetricsCallback(), history, 0.0, stop_at_success=0.95,
+                             worker=_ScriptedWorker({60: 1.0}))
+    evaluator.init_callback(model)
+    evaluator.update_locals({"infos": [{}]})
+    model.num_timesteps = 60
+    evaluator.on_step()
+    before = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    evaluator.flush()  # the result arrives at the very step it evaluated: nothing to set back
+    assert evaluator.stopped_at == 60
+    assert all(th.equal(model.policy.state_dict()[k], v) for k, v in before.items())

@@ -132,8 +132,10 @@ def merge_results(name: str, records: list[dict], replaces: Callable[[dict], boo
     Read, merge and write happen under a lock, so benchmarks merging into one file at the same time
     (two ``policy_gain`` runs, say) do not drop each other's records.
 
-    :param record_git_rev: give each record its own ``git_rev`` (new ones this checkout's, kept ones without
-        the field the file's until now), since the file's ``git_rev`` names only the last writer's commit.
+    :param record_git_rev: give each record its own ``git_rev``, since the file's names only the last writer's
+        commit: a new record without one gets this checkout's, a kept one without one the file's until now (the
+        best guess: the commit that last wrote the file); a record that has one keeps it. ``machine`` and
+        ``versions`` stay the file's.
     """
     folder = Path(results_dir) if results_dir is not None else RESULTS_DIR
     path = folder / f"{name}.json"

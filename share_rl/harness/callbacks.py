@@ -32,7 +32,7 @@ class PeriodicEval(BaseCallback):
         has trained on past the evaluated step until the result came back; its policy's weights are then
         set back to those the worker evaluated (:attr:`stopped_at` names that step), so that the stopped
         model, its checkpoint and its final evaluation are the policy that reached the target, as in
-        place (the replay buffer, optimizers and step count keep the later steps).
+        place (the replay buffer, the optimizers, the temperature and the step count keep the later steps).
     :param pending: training-side fields of evaluations a checkpoint left outstanding (``pending()``);
         :meth:`resubmit` sends them again once the resumed model is at their step.
     """
@@ -49,6 +49,7 @@ class PeriodicEval(BaseCallback):
         self.worker = worker
         self._pending: dict[int, dict] = {int(p["env_steps"]): dict(p) for p in (pending or [])}
         self._snapshots: dict[int, dict] = {}  # the weights sent to the worker, while a stop may need them
+        self._stop_weights: dict | None = None  # the evaluated weights a worker-stopped run goes back to
         self._reached = False
         #: The env step of the evaluation that reached ``stop_at_success`` (``None``: not reached).
         self.stopped_at: int | None = None
@@ -59,8 +60,9 @@ class PeriodicEval(BaseCallback):
         return time.perf_counter() - self.start
 
     def pending(self) -> list[dict]:
-        """Training-side fields of the evaluations sent to the worker and not back yet (for a checkpoint)."""
-        return [self._pending[n] for n in sorted(self._pending)]
+        """Training-side fields of the evaluations sent to the worker and not back yet (for a checkpoint); none
+        once the run reached ``stop_at_success`` (an in-place run would not have taken them)."""
+        return [] if self._reached else [self._pending[n] for n in sorted(self._pending)]
 
     def resubmit(self, model) -> list[int]:
         """Send the evaluations a checkpoint left outstanding at ``model``'s step again; returns the steps
@@ -105,6 +107,8 @@ class PeriodicEval(BaseCallback):
             self.interventions = self.steps = 0
             self._send(n)
         if self._reached:
+            if self._stop_weights is not None:  # a checkpoint's flush found the stop and training went on since
+                self.model.policy.load_state_dict(self._stop_weights)
             print(f"[{self.name}] reached {100 * self.stop_at_success:.0f} % success: training stops", flush=True)
             return False
         return True
@@ -126,7 +130,9 @@ class PeriodicEval(BaseCallback):
               f"wall {result['wall_time_s']:.0f} s, peak RSS {result['peak_rss_mb']:.0f} MB", flush=True)
         if self.stop_at_success is not None and result["success_rate"] >= self.stop_at_success:
             self._reached, self.stopped_at = True, n
-            if snapshot is not None and n != self.model.num_timesteps:
+            if snapshot is not None:  # trained on while the worker evaluated (even at step n: SB3 trains after it)
+                self._stop_weights = snapshot
+                self._snapshots.clear()
                 self.model.policy.load_state_dict(snapshot)
                 print(f"[{self.name}] trained on to {self.model.num_timesteps} env steps while the worker evaluated; "
                       f"the policy is set back to its weights at {n}", flush=True)

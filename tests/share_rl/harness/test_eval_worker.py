@@ -159,7 +159,9 @@ def test_a_run_stopped_by_a_worker_result_gets_back_the_weights_that_reached_the
     assert all(th.equal(now[k], v) for k, v in evaluated.items()), "the policy is the one the worker scored"
 
 
-def test_a_result_that_arrives_at_its_own_step_changes_no_weights():
+def test_a_stop_found_after_learn_returned_still_restores_the_evaluated_weights():
+    """SB3 trains once more after the last rollout, so weights at the evaluated step count are not the scored ones;
+    the flush after ``learn()`` (or a checkpoint's) sets them back, and keeps them set back until training stops."""
     model, history = _model(), []
     evaluator = PeriodicEval("t", None, 60, 1, 0, TaskMetricsCallback(), history, 0.0, stop_at_success=0.95,
                              worker=_ScriptedWorker({60: 1.0}))
@@ -167,7 +169,18 @@ def test_a_result_that_arrives_at_its_own_step_changes_no_weights():
     evaluator.update_locals({"infos": [{}]})
     model.num_timesteps = 60
     evaluator.on_step()
-    before = {k: v.clone() for k, v in model.policy.state_dict().items()}
-    evaluator.flush()  # the result arrives at the very step it evaluated: nothing to set back
-    assert evaluator.stopped_at == 60
-    assert all(th.equal(model.policy.state_dict()[k], v) for k, v in before.items())
+    evaluated = {k: v.clone() for k, v in model.policy.state_dict().items()}
+
+    def train_a_little() -> None:
+        with th.no_grad():
+            for p in model.policy.parameters():
+                p.add_(1.0)
+
+    train_a_little()
+    evaluator.flush()  # at the same step count
+    assert evaluator.stopped_at == 60 and evaluator.pending() == []
+    assert all(th.equal(model.policy.state_dict()[k], v) for k, v in evaluated.items())
+    train_a_little()  # the gradient steps after a checkpoint's flush, before the next env step
+    model.num_timesteps = 61
+    assert not evaluator.on_step()
+    assert all(th.equal(model.policy.state_dict()[k], v) for k, v in evaluated.items())

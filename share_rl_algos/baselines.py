@@ -140,6 +140,16 @@ def learner_settings(model: BaseAlgorithm) -> dict:
     return settings
 
 
+def settings_changes(stored: dict, now: dict) -> dict:
+    """The keys of ``now`` whose value differs from ``stored``'s, as ``{key: (stored value, value now)}``."""
+    return {k: (stored.get(k), v) for k, v in now.items() if stored.get(k) != v}
+
+
+def describe_changes(changes: dict) -> str:
+    """``"k: trained with a, now b; ..."``: how a refused resume names what changed (:func:`settings_changes`)."""
+    return "; ".join(f"{k}: trained with {a!r}, now {b!r}" for k, (a, b) in changes.items())
+
+
 def baseline_class(name: str) -> type:
     """The algorithm class of baseline ``name`` (what :meth:`load` / checkpoint resume needs)."""
     return {"sac": SAC, "ppo": PPO, "rlpd": RLPD, "bc": ShareBC}[_spec(name)["algo"]]

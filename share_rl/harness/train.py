@@ -49,7 +49,8 @@ from share_rl.harness.logs import STEP_KEY, resumable_logger
 from share_rl.results import git_rev
 from share_rl_envs.hil.operators import CORRECTIVE_OPERATOR_VERSION, UNVERSIONED_OPERATOR
 from share_rl_envs.primitives import MPNet
-from share_rl_algos.baselines import BASELINES, baseline_class, env_id, learner_settings, make_baseline, make_env
+from share_rl_algos.baselines import (BASELINES, baseline_class, describe_changes, env_id, learner_settings, make_baseline,
+                                      make_env, settings_changes)
 from share_rl_algos.common.callbacks import (CheckpointCallback, TaskMetricsCallback, TrainingInterrupted,
                                              has_checkpoint, remove_checkpoint, save_checkpoint, write_atomically)
 from share_rl_algos.common.callbacks import resume as resume_checkpoint
@@ -167,9 +168,9 @@ def _check_resumable(cfg: RowConfig, folder: Path, inputs: dict, restart_hint: s
     if "algorithm" in inputs:
         stored["algorithm"], inputs["algorithm"] = (effective_algorithm(stored["algorithm"]),
                                                     effective_algorithm(inputs["algorithm"]))
-    changed = {k: (stored.get(k), v) for k, v in inputs.items() if stored.get(k) != v}
+    changed = settings_changes(stored, inputs)
     if changed:
-        what = "; ".join(f"{k}: trained with {a!r}, now {b!r}" for k, (a, b) in changed.items())
+        what = describe_changes(changed)
         raise ValueError(f"{folder} cannot be resumed: its model was trained on other inputs than row {cfg.row} "
                          f"gives now ({what}). Finish it from the commit it started at (its state.json git_revs), "
                          f"or {restart_hint}")

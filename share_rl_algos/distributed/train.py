@@ -19,7 +19,7 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
-from share_rl_algos.baselines import learner_settings, make_baseline, make_env
+from share_rl_algos.baselines import describe_changes, learner_settings, make_baseline, make_env, settings_changes
 from share_rl_algos.common.callbacks import TaskMetricsCallback
 from share_rl_algos.common.checkpoint import has_checkpoint, remove_checkpoint
 from share_rl_algos.common.demos import demo_root_for, load_scripted_demos
@@ -70,11 +70,11 @@ def check_resumable(model, env, state: dict, inputs: dict, run_dir: Path) -> Non
     with the old ones under the new name."""
     now = learner_settings(make_baseline(BASELINE, env, seed=None, buffer_size=1, learning_starts=100))
     stored = learner_settings(model)
-    changed = {k: (stored.get(k), v) for k, v in now.items() if stored.get(k) != v}
+    changed = settings_changes(stored, now)
     trained_on = state.get("inputs") or {}
-    changed.update({k: (trained_on[k], v) for k, v in inputs.items() if k in trained_on and trained_on[k] != v})
+    changed.update(settings_changes(trained_on, {k: v for k, v in inputs.items() if k in trained_on}))
     if changed:
-        what = "; ".join(f"{k}: trained with {a!r}, now {b!r}" for k, (a, b) in changed.items())
+        what = describe_changes(changed)
         raise ValueError(f"{run_dir} cannot be resumed: it was trained with other settings than {BASELINE} "
                          f"has now ({what}). Finish it from the commit it was started at, pass another --run-dir, "
                          "or --restart to start it over")

@@ -62,3 +62,14 @@ def test_a_rows_policy_kwargs_keep_the_learners_own() -> None:
     assert merged == {"bc_coef": 0.5, "policy_kwargs": {"log_std_max": 0.0, "net_arch": [64, 64]}}
     assert merge_kwargs(defaults, {"policy_kwargs": {"log_std_max": 2.0}})["policy_kwargs"] == {"log_std_max": 2.0}
     assert defaults == {"bc_coef": 1.0, "policy_kwargs": {"log_std_max": 0.0}}  # not mutated
+
+
+def test_settings_changes_name_each_changed_key_with_both_values() -> None:
+    from share_rl_algos.baselines import describe_changes, settings_changes
+
+    stored = {"gamma": 0.99, "ent_coef_max": 0.2, "encoder": "a.pt"}
+    now = {"gamma": 0.95, "ent_coef_max": 0.2, "log_std_max": 0.0}
+    changes = settings_changes(stored, now)
+    assert changes == {"gamma": (0.99, 0.95), "log_std_max": (None, 0.0)}  # keys only stored are not compared
+    assert describe_changes(changes) == "gamma: trained with 0.99, now 0.95; log_std_max: trained with None, now 0.0"
+    assert settings_changes(stored, {"gamma": 0.99}) == {}

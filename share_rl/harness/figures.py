@@ -98,9 +98,12 @@ def forces(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> Path |
     limit = np.array([s["active_limits"][2] for s in trace])
     z = np.array([s["z_mm"] for s in trace])
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
-    ax1.plot(t, fz, label="max |F_z| per step")
+    ax1.plot(t, fz, label="max |F_z| per step (one 2 ms sample)")
+    if all("mean_abs_wrench" in s for s in trace):  # traces recorded before the field have only the peak
+        ax1.plot(t, [s["mean_abs_wrench"][2] for s in trace], color="C0", ls=":", label="mean |F_z| per step")
     ax1.plot(t, fx, label="max |F_x| per step", alpha=0.7)
-    ax1.step(t, limit, where="post", ls="--", color="k", label="active F_z limit (on the commanded wrench)")
+    ax1.step(t, limit, where="post", ls="--", color="k",
+             label="smallest active F_z limit per step (it bounds the commanded wrench)")
     ax1.set_ylabel("force [N]")
     ax1.legend(fontsize=8)
     ax2.plot(t, z, color="C2")
@@ -145,10 +148,48 @@ def generalization(profile: str, results: list[dict], out: Path = RESULTS_DIR) -
     return save_figure(fig, out / f"generalization_{profile}.png")
 
 
-def make_figures(profile: str, results: list[dict], out: Path = RESULTS_DIR) -> list[Path]:
+def budget_curves(profile: str, results: list[dict], reference: list[dict], reference_profile: str = "paper",
+                  out: Path = RESULTS_DIR) -> Path | None:
+    """Each row of a longer-budget profile next to the same row's curve in ``reference_profile`` and
+    SHaRe-RL's there: evaluation success and training intervention rate against env steps, mean ± s.e.m."""
+    rows = [row for row in CURVE_ROWS if any(r["row"] == row and r.get("curve") for r in results)]
+    if not rows:
+        return None
+    keys = [("success_rate", "eval success rate"), ("intervention_rate", "training intervention rate")]
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
+    series = [(row, profile, results, "-") for row in rows]
+    series += [(row, reference_profile, reference, "--") for row in rows + ["SHaRe-RL"] if row != "SHaRe-RL" or
+               "SHaRe-RL" not in rows]
+    colors = {row: f"C{i}" for i, row in enumerate(dict.fromkeys(r for r, *_ in series))}
+    for row, name, pool, style in series:
+        runs = [r for r in pool if r["row"] == row and r.get("curve")]
+        if not runs:
+            continue
+        n = min(len(r["curve"]) for r in runs)
+        steps = np.array([h["env_steps"] for h in runs[0]["curve"][:n]]) / 1000
+        for ax, (key, label) in zip(axes, keys):
+            mean, s = _mean_sem([[h.get(key) for h in r["curve"]] for r in runs])
+            ax.plot(steps, mean, style, marker="o", ms=3, color=colors[row], label=f"{row}, {name} ({len(runs)} seeds)")
+            ax.fill_between(steps, mean - s, mean + s, color=colors[row], alpha=0.12)
+            ax.set_xlabel("env steps [thousands]")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"Profile '{profile}' (solid) next to '{reference_profile}' (dashed): deterministic evaluations "
+                 "without interventions; mean ± s.e.m.")
+    fig.tight_layout()
+    return save_figure(fig, out / f"table1_curves_{profile}_vs_{reference_profile}.png")
+
+
+def make_figures(profile: str, results: list[dict], out: Path = RESULTS_DIR,
+                 reference: list[dict] | None = None, reference_profile: str = "paper") -> list[Path]:
+    """Every figure of ``profile``'s runs; with ``reference`` (another profile's runs, e.g. the paper profile's
+    beside the paper-budget's) also :func:`budget_curves`."""
     out.mkdir(parents=True, exist_ok=True)
     made = [learning_curves(profile, results, out), occupancy(profile, results, out), forces(profile, results, out),
             generalization(profile, results, out)]
+    if reference:
+        made.append(budget_curves(profile, results, reference, reference_profile, out))
     return [p for p in made if p is not None]
 
 

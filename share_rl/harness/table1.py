@@ -11,7 +11,9 @@ runs (``result.json``) are skipped, killed ones continue from their checkpoint. 
 records, every other record is kept),
 ``table1.md`` (ours next to the paper's), ``generalization.json`` and the figures
 ``table1_curves_<profile>.png``, ``occupancy_<profile>.png``, ``forces_<profile>.png``,
-``generalization_<profile>.png`` into the results folder (:data:`share_rl.results.RESULTS_DIR`).
+``generalization_<profile>.png`` into the results folder (:data:`share_rl.results.RESULTS_DIR`); the
+``paper-budget`` profile also ``table1_curves_paper-budget_vs_paper.png``, its rows next to the paper profile's
+runs of the same rows (:data:`REFERENCE_PROFILES`).
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ from share_rl_envs.hil.operators import UNVERSIONED_OPERATOR
 from share_rl_envs.primitives import MPNet
 
 DEFAULT_SEEDS = (0, 1)
+#: Profile -> the profile whose runs of the same rows its figures show beside its own (``table1_curves_<a>_vs_<b>.png``).
+REFERENCE_PROFILES = {"paper-budget": "paper"}
 #: Fields of a run's result.json that go into table1.json (the bulky occupancy and trace stay in runs/).
 RECORD_FIELDS = ("row", "seed", "profile", "env_id", "encoder", "success_rate", "cycle_time_s", "cycle_time_success_s",
                  "full_cycle_time_s", "env_steps",
@@ -324,7 +328,9 @@ def main(argv: list[str] | None = None) -> None:
     if not args.no_figures:
         from share_rl.harness.figures import make_figures
 
-        for path in make_figures(args.profile, results, args.results_dir):
+        reference = REFERENCE_PROFILES.get(args.profile)
+        beside = [r for r in load_results(reference, args.run_root) if r["row"] in ROWS] if reference else None
+        for path in make_figures(args.profile, results, args.results_dir, beside, reference or "paper"):
             print("wrote", path)
     print("wrote", args.results_dir / "table1.json", args.results_dir / "table1.md")
     exit_if_failed("table1", failed)

@@ -392,6 +392,42 @@ def section_force_safety(results_dir: Path) -> list[str]:
                         "Meets target", "Unstable episodes"), rows))
 
 
+def section_sliding_contact(results_dir: Path) -> list[str]:
+    if not (results_dir / "sliding_contact.json").is_file():
+        return absent("Sliding contact", "sliding_contact", "python -m benchmarks.sliding_contact")
+    data = load("sliding_contact", results_dir)
+    rows = [[r["motion"], num(r["friction"], 1), r["samples"], num(r["contact_mean_N"], 2), num(r["contact_peak_N"], 1),
+             num(100 * r["zero_fraction"], 0), num(r["reading_peak_N"], 1)] for r in data["records"]]
+    return (["## Sliding contact", "",
+             "Where the F/T reading's 2 ms spikes come from (`python -m benchmarks.sliding_contact`): HanDD-AMP's "
+             "plug held on the housing's top under AMP2's 2 N push, resting, sliding in x or turning in yaw at 30 % "
+             "of the top speed, per sliding-friction coefficient (the scene's 0.3, then 0.1 and 0). |F_z| of every "
+             "500 Hz sample: the contact's mean and peak, the share of samples without contact (the plug in the "
+             "air) and the sensor model's peak reading.", "", source("sliding_contact", data), ""]
+            + md_table(("Motion", "Friction", "Samples", "Mean F_z magnitude [N]", "Peak F_z magnitude [N]", "Samples in the air [%]",
+                        "Peak reading [N]"), rows))
+
+
+def section_perceived_guide(results_dir: Path) -> list[str]:
+    if not (results_dir / "perceived_guide.json").is_file():
+        return absent("Perceived-pose guide", "perceived_guide", "python -m benchmarks.perceived_guide")
+    data = load("perceived_guide", results_dir)
+    axes = ("x_mm", "y_mm", "c_deg")
+    rows = [[r["connector"], r["guide"], percent(r["success_rate"]), num(r["cycle_time_s"], 2),
+             axes_text(r["readout_mae"], axes, 2), axes_text(r["readout_bias"], axes, 2),
+             ", ".join(f"{k} {v}" for k, v in r["failures"].items()) or "-"] for r in data["records"]]
+    return (["## Perceived-pose guide", "",
+             "A diagnostic of zero-shot transfer, never a learned row (`python -m benchmarks.perceived_guide`): the "
+             "proportional AMP guide steered by the plug's pose read from the frozen encoder's features by a "
+             "spatial-embedding head fitted on near-slot frames of HanDD (as a policy trained on HanDD reads it) or "
+             "of procedural connectors (never Wide or TwinKey), beside the same guide on the true pose (privileged), "
+             f"{data['records'][0]['episodes']} seeded rollouts each, the same seeds for every guide. Read-out error "
+             "along the rollouts' steps: perceived minus true pose.", "", source("perceived_guide", data), ""]
+            + md_table(("Connector", "Guide", "Success", "Cycle time of successes [s]",
+                        "Read-out MAE x / y [mm] / yaw [deg]", "Read-out bias x / y [mm] / yaw [deg]", "Failures"),
+                       rows))
+
+
 def section_interventions(results_dir: Path) -> list[str]:
     if not (results_dir / "interventions.json").is_file():
         return absent("Interventions over training", "interventions", "python -m benchmarks.interventions")
@@ -788,6 +824,7 @@ def section_faults(results_dir: Path) -> list[str]:
 
 
 SECTIONS = (section_table1, section_generalization, section_operators, section_collision, section_force_safety,
+            section_sliding_contact, section_perceived_guide,
             section_interventions, section_intervention_triggers, section_demo_actions, section_throughput, section_learning_speed,
             section_encoder_probe, section_encoder_throughput, section_classifier, section_variants, section_cycle_time,
             section_temperature,

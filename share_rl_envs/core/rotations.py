@@ -157,3 +157,14 @@ def rotation_error(q_target: npt.ArrayLike, q_current: npt.ArrayLike) -> np.ndar
     q_target = _as_unit_quat(q_target, "q_target")
     q_current = _as_unit_quat(q_current, "q_current")
     return quat_to_rotvec(quat_mul(q_target, q_current * _CONJ_SIGNS))
+
+
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` over the last axis (length 3), broadcasting, with the same arithmetic (equal bits).
+
+    ``np.cross`` spends ~20-30 us per call on moving axes; this is ~10 us on the F/T trace's (50, 3) arrays,
+    twice per control step.
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)

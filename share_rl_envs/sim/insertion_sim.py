@@ -76,6 +76,7 @@ from share_rl_envs.core.limiters import (
     WrenchLimiter,
     make_limiter,
 )
+from share_rl_envs.core.rotations import cross_rows
 from share_rl_envs.core.sensor import FTLowPass, FTSensorModel, FTSensorNoise
 from share_rl_envs.sim.scene import FT_SITE, TCP_SITE, SceneConfig, build_model, mujoco
 
@@ -521,7 +522,7 @@ class InsertionSim:
         lever = np.repeat(np.array(levers), counts, axis=0)
         weight = self._plug_weight * rot[:, 2, :]  # the tare: the plug's weight in the sensor frame
         f = np.einsum("kij,kj->ki", rot, weight - force)
-        t = np.einsum("kij,kj->ki", rot, np.cross(self._plug_com_from_ft, weight) - torque) + np.cross(lever, f)
+        t = np.einsum("kij,kj->ki", rot, cross_rows(self._plug_com_from_ft, weight) - torque) + cross_rows(lever, f)
         contact = np.hstack([f, t])
         reading = self._ft_filter.response(contact, self._ft_step_start)
         limits = np.repeat(np.array(limits, dtype=float), counts, axis=0)

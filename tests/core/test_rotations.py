@@ -161,3 +161,13 @@ def test_quat_from_euler_xyz_is_extrinsic(angles):
 def test_invalid_inputs_name_the_argument(call, name):
     with pytest.raises(ValueError, match=rf"^{name} "):
         call()
+
+
+def test_cross_rows_is_numpys_cross_bit_for_bit():
+    from share_rl_envs.core.rotations import cross_rows
+
+    rng = np.random.default_rng(0)
+    a, rows, others = rng.normal(size=3), rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    assert np.array_equal(cross_rows(a, rows), np.cross(a, rows))
+    assert np.array_equal(cross_rows(rows, others), np.cross(rows, others))
+    assert np.array_equal(cross_rows(np.array([1.0, 0, 0]), np.array([0, 1.0, 0])), [0, 0, 1.0])  # x × y = z

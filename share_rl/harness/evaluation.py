@@ -17,22 +17,14 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
 
 Policy = Callable[[dict], np.ndarray]
+#: Per-axis ``info`` figures an evaluation trace keeps for every step: the largest and the mean |F/T reading| over
+#: the step's samples, the smallest active limit, and the largest |reading| minus the limit in force at its sample.
+TRACED = ("max_abs_wrench", "mean_abs_wrench", "active_limits", "max_reading_excess")
 
 
 def eval_seed(seed: int, episode: int) -> int:
     """Reset seed of evaluation rollout ``episode`` of run seed ``seed`` (disjoint from training resets)."""
     return 10_000 + seed * 1000 + episode
-
-
-def ft_summary(trace) -> dict:
-    """Per-step F/T figures beside the step's peak: over every sample of the last control step
-    (:attr:`~share_rl_envs.sim.insertion_sim.InsertionSim.last_ft_trace`), the mean |reading| and the largest
-    |reading| minus the limit in force at that sample (empty without a modelled F/T stream)."""
-    if trace is None or not len(trace.reading):
-        return {}
-    reading = np.abs(trace.reading)
-    return {"mean_abs_wrench": [round(float(w), 3) for w in reading.mean(axis=0)],
-            "max_reading_excess": [round(float(w), 3) for w in (reading - trace.limits).max(axis=0)]}
 
 
 def model_policy(model: BaseAlgorithm) -> Policy:
@@ -43,7 +35,7 @@ def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trac
     """Roll ``policy`` out ``episodes`` times on seeds disjoint from training; success and cycle times.
 
     :param record_trace: also return per-episode outcomes and the first rollout's per-step TCP pose,
-        max |wrench|, smallest active limits and :func:`ft_summary`.
+        and the step's F/T figures (:data:`TRACED`).
     """
     successes, cycles, full_cycles, trace = [], [], [], []
     for k in range(episodes):
@@ -61,8 +53,7 @@ def evaluate(policy: Policy, env: gym.Env, episodes: int, seed: int, record_trac
                 trace.append({"t": round(info["cycle_time"], 3), "x_mm": round(pose[0] * 1e3, 3),
                               "z_mm": round(pose[2] * 1e3, 3), "primitive": info["primitive"],
                               "max_abs_wrench": [round(float(w), 3) for w in info["max_abs_wrench"]],
-                              "active_limits": [round(float(w), 3) for w in info["active_limits"]],
-                              **ft_summary(u.sim.last_ft_trace)})
+                              **{key: [round(float(w), 3) for w in info[key]] for key in TRACED if key in info}})
         successes.append(bool(info["is_success"]))
         cycles.append(float(info["cycle_time"]) if info["is_success"] else max(timeout, float(info["cycle_time"])))
         full_cycles.append(float(info.get("full_cycle_time", info["cycle_time"])))

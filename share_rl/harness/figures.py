@@ -148,6 +148,11 @@ def generalization(profile: str, results: list[dict], out: Path = RESULTS_DIR) -
     return save_figure(fig, out / f"generalization_{profile}.png")
 
 
+def reference_rows(rows: list[str]) -> list[str]:
+    """The rows :func:`budget_curves` draws from the reference profile: each budget row, then SHaRe-RL's."""
+    return list(dict.fromkeys([*rows, "SHaRe-RL"]))
+
+
 def budget_curves(profile: str, results: list[dict], reference: list[dict], reference_profile: str = "paper",
                   out: Path = RESULTS_DIR) -> Path | None:
     """Each row of a longer-budget profile next to the same row's curve in ``reference_profile`` and
@@ -158,8 +163,7 @@ def budget_curves(profile: str, results: list[dict], reference: list[dict], refe
     keys = [("success_rate", "eval success rate"), ("intervention_rate", "training intervention rate")]
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
     series = [(row, profile, results, "-") for row in rows]
-    series += [(row, reference_profile, reference, "--") for row in rows + ["SHaRe-RL"] if row != "SHaRe-RL" or
-               "SHaRe-RL" not in rows]
+    series += [(row, reference_profile, reference, "--") for row in reference_rows(rows)]
     colors = {row: f"C{i}" for i, row in enumerate(dict.fromkeys(r for r, *_ in series))}
     for row, name, pool, style in series:
         runs = [r for r in pool if r["row"] == row and r.get("curve")]

@@ -217,6 +217,12 @@ class StepStats:
     :param unstable: the physics blew up (NaN/huge velocities); the state was not advanced further.
     :param max_abs_contact: per-axis max |instantaneous contact wrench| over every physics step (noise-free,
         unfiltered) where the F/T stream is modelled, else equal to ``max_abs_wrench``.
+    :param sum_abs_reading: per-axis sum of |F/T reading| over the step's 500 Hz samples (over the limiter
+        ticks without the modelled stream, as ``max_abs_wrench``); with ``reading_samples``, what a mean over
+        several control steps needs.
+    :param reading_samples: how many samples (or ticks) ``sum_abs_reading`` adds up.
+    :param max_reading_excess: per-axis max of ``|reading| - active limit`` over the same samples: how far the
+        *measured* wrench went above the bound the limiter set on the commanded one.
     """
 
     max_abs_wrench: np.ndarray
@@ -226,6 +232,9 @@ class StepStats:
     max_limit_excess: np.ndarray = field(default_factory=lambda: np.full(6, -np.inf))
     unstable: bool = False
     max_abs_contact: np.ndarray | None = None
+    sum_abs_reading: np.ndarray | None = None
+    reading_samples: int = 0
+    max_reading_excess: np.ndarray | None = None
 
 
 @dataclass
@@ -661,8 +670,11 @@ class InsertionSim:
         if trace is None:
             stats.max_abs_contact = stats.max_abs_wrench
         else:
-            stats.max_abs_wrench = np.abs(trace.reading).max(axis=0)
+            reading = np.abs(trace.reading)
+            stats.max_abs_wrench = reading.max(axis=0)
             stats.max_abs_contact = np.abs(trace.contact).max(axis=0)
+            stats.sum_abs_reading, stats.reading_samples = reading.sum(axis=0), len(reading)
+            stats.max_reading_excess = (reading - trace.limits).max(axis=0)
         # mj_step leaves positions/velocities one integration ahead of the derived quantities
         # (site poses, sensors, contacts); one forward pass makes every reading describe the new state.
         mujoco.mj_forward(self.model, self.data)
@@ -789,7 +801,10 @@ class InsertionSim:
         magnitudes = np.abs(table[:, :12])
         peaks = magnitudes.max(axis=0)
         excess = (magnitudes[:, 6:] - table[:, 12:]).max(axis=0)
-        return StepStats(peaks[:6], peaks[6:], table[:, 12:].min(axis=0), penetration, excess)
+        # over the ticks here; step() replaces the reading's figures by every sample's when the stream is modelled
+        return StepStats(peaks[:6], peaks[6:], table[:, 12:].min(axis=0), penetration, excess,
+                         sum_abs_reading=magnitudes[:, :6].sum(axis=0), reading_samples=len(table),
+                         max_reading_excess=(magnitudes[:, :6] - table[:, 12:]).max(axis=0))
 
     def _step_python(self, command: HybridCommand, bounds: tuple | None, lead_force: list[float]) -> StepStats:
         m, d, cfg = self.model, self.data, self.config
@@ -801,6 +816,7 @@ class InsertionSim:
         min_lim = np.full(6, np.inf)
         penetration = 0.0
         excess = np.full(6, -np.inf)
+        sum_w, reading_excess, ticks = np.zeros(6), np.full(6, -np.inf), 0
         limits = self._last_limits
         lead_force = np.asarray(lead_force)
         for i in range(cfg.substeps):
@@ -821,6 +837,9 @@ class InsertionSim:
                 limits = self.limiter.limits(state.wrench, raw)
                 np.maximum(max_w, np.abs(state.wrench), out=max_w)
                 np.minimum(min_lim, limits, out=min_lim)
+                sum_w += np.abs(state.wrench)
+                np.maximum(reading_excess, np.abs(state.wrench) - limits, out=reading_excess)
+                ticks += 1
             applied = self.lag(np.clip(raw, -limits, limits))
             d.ctrl[:] = applied
             mujoco.mj_step2(m, d)
@@ -829,7 +848,8 @@ class InsertionSim:
             np.maximum(excess, np.abs(applied) - limits, out=excess)
             penetration = max(penetration, self.max_penetration())
         self._last_limits = limits
-        return StepStats(max_w, max_a, min_lim, penetration, excess)
+        return StepStats(max_w, max_a, min_lim, penetration, excess, sum_abs_reading=sum_w, reading_samples=ticks,
+                         max_reading_excess=reading_excess)
 
     # ------------------------------------------------------------------ rendering
 

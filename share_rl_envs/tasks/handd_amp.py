@@ -57,8 +57,9 @@ class HanDDAMPEnv(InsertionEnv):
     counted - or, for a failure, to the horizon: approach + 9 s; while running, the time so far),
     `full_cycle_time` (everything, snap-in and hold included), `reward_sparse`, `reward_dense`,
     `max_abs_wrench` (the F/T reading over every 500 Hz sample of the step),
-    `max_abs_contact_wrench` (the unfiltered contact wrench), `active_limits`, `max_limit_excess`
-    (per axis, during the step), `executed_action`, `intervention` (set by wrappers), `sim_unstable`, `outcome`
+    `max_abs_contact_wrench` (the unfiltered contact wrench), `mean_abs_wrench` (the mean |reading| over
+    those samples), `active_limits`, `max_limit_excess` (|commanded| minus the limit), `max_reading_excess`
+    (|reading| minus the limit in force at its sample) (per axis, during the step), `executed_action`, `intervention` (set by wrappers), `sim_unstable`, `outcome`
     (on the last step: "latched", "not_latched", "missed_slot", "timeout", "left_workspace" or "sim_unstable").
 
     ## Deviations from the paper

@@ -393,6 +393,12 @@ class InsertionEnv(gym.Env, EzPickle):
         else:
             max_wrench, limits, excess = np.zeros(6), self.sim.active_limits, np.full(6, -np.inf)
         contact = np.max([s.max_abs_contact for s in stats], axis=0) if stats else np.zeros(6)
+        streamed = [s for s in stats if s.reading_samples]
+        if streamed:
+            mean_reading = sum(s.sum_abs_reading for s in streamed) / sum(s.reading_samples for s in streamed)
+            reading_excess = np.max([s.max_reading_excess for s in streamed], axis=0)
+        else:  # no control step ran
+            mean_reading, reading_excess = np.zeros(6), -np.asarray(limits, dtype=float)
         return {
             "is_success": bool(self.sim.is_latched()),
             "primitive": self._primitive_name(),
@@ -404,6 +410,8 @@ class InsertionEnv(gym.Env, EzPickle):
             "max_abs_contact_wrench": np.asarray(contact, dtype=np.float32).copy(),
             "active_limits": np.asarray(limits, dtype=np.float32).copy(),
             "max_limit_excess": np.asarray(excess, dtype=np.float32).copy(),
+            "mean_abs_wrench": np.asarray(mean_reading, dtype=np.float32).copy(),
+            "max_reading_excess": np.asarray(reading_excess, dtype=np.float32).copy(),
             "executed_action": np.array(executed, dtype=np.float32),
             "intervention": False,
             "sim_unstable": False,

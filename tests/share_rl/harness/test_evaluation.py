@@ -1,30 +1,44 @@
-"""The evaluation's per-step F/T summary, against hand-computed values."""
+"""The F/T figures of env steps and of evaluation traces."""
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
-from share_rl.harness.evaluation import evaluate, ft_summary
+from share_rl.harness.evaluation import TRACED, evaluate
 from share_rl_algos.baselines import make_env
-from share_rl_envs.sim.insertion_sim import FTTrace
+from share_rl_envs.registration import env_id
+from share_rl_envs.tasks.oracles import AMPOracle
 
 
-def test_ft_summary_is_the_mean_reading_and_the_largest_excess_over_the_samples_limit():
-    reading = np.zeros((4, 6))
-    reading[:, 2] = [-12.0, 0.0, 0.0, 0.0]  # one 12 N spike in z, 3 N mean
-    reading[:, 0] = [1.0, -1.0, 1.0, -1.0]
-    limits = np.full((4, 6), 30.0)
-    limits[:, 2] = [30.0, 30.0, 4.0, 4.0]  # the spike came while the limit was 30 N
-    summary = ft_summary(FTTrace(reading.copy(), reading, limits, 0.002))
-    assert summary["mean_abs_wrench"][2] == pytest.approx(3.0) and summary["mean_abs_wrench"][0] == pytest.approx(1.0)
-    assert summary["max_reading_excess"][2] == pytest.approx(-4.0)  # max(12-30, 0-30, 0-4, 0-4)
-    assert ft_summary(None) == {}
+def test_a_control_steps_reading_figures_are_over_every_sample():
+    env = gym.make(env_id("handd", "AMP"), vision=False)
+    env.reset(seed=1000)
+    _, _, _, _, info = env.step(np.zeros(3, np.float32))  # resting on the housing's top under AMP2's 2 N push
+    trace = env.unwrapped.sim.last_ft_trace
+    reading = np.abs(trace.reading)
+    assert info["mean_abs_wrench"] == pytest.approx(reading.mean(axis=0), abs=1e-5)
+    assert info["max_reading_excess"] == pytest.approx((reading - trace.limits).max(axis=0), abs=1e-5)
+    assert info["mean_abs_wrench"][2] == pytest.approx(2.0, abs=0.1)
 
 
-def test_an_evaluation_trace_carries_the_ft_summary_per_step():
+def test_a_step_that_runs_the_snap_in_averages_all_its_control_steps():
+    """The step that ends AMP2 also runs MP3 (the push through the latch) and MP4: its mean covers them all."""
+    env = gym.make(env_id("handd", "AMP"), vision=False)
+    env.reset(seed=0)
+    oracle, done = AMPOracle(env), False
+    while not done:
+        _, _, terminated, truncated, info = env.step(oracle())
+        done = terminated or truncated
+    assert info["is_success"] and info["primitive"] != "AMP2_insert"
+    last_control_step = np.abs(env.unwrapped.sim.last_ft_trace.reading).mean(axis=0)[2]
+    assert info["mean_abs_wrench"][2] > 1.0 > last_control_step  # the hold at the end pushes nothing
+    assert info["mean_abs_wrench"][2] <= info["max_abs_wrench"][2]
+
+
+def test_an_evaluation_trace_keeps_the_steps_ft_figures():
     env = make_env("SHaRe-RL", vision=False, training=False, max_episode_steps=3)
     result = evaluate(lambda obs: np.zeros(3, np.float32), env, episodes=1, seed=0, record_trace=True)
     step = result["trace"][0]
-    assert len(step["mean_abs_wrench"]) == 6 and len(step["max_reading_excess"]) == 6
-    assert all(m <= p + 1e-3 for m, p in zip(step["mean_abs_wrench"], step["max_abs_wrench"]))
+    assert all(len(step[key]) == 6 for key in TRACED)

@@ -19,3 +19,10 @@ def test_budget_curves_draw_a_longer_profile_beside_the_reference_profiles_runs(
     assert budget_curves("paper-budget", [], paper, out=tmp_path) is None  # nothing finished yet
     made = make_figures("paper-budget", budget, tmp_path, reference=paper)
     assert path in made
+
+
+def test_the_reference_profile_always_shows_share_rl_once():
+    from share_rl.harness.figures import reference_rows
+
+    assert reference_rows(["HIL-SERL"]) == ["HIL-SERL", "SHaRe-RL"]
+    assert reference_rows(["HIL-SERL", "SHaRe-RL"]) == ["HIL-SERL", "SHaRe-RL"]

@@ -396,16 +396,19 @@ def section_sliding_contact(results_dir: Path) -> list[str]:
     if not (results_dir / "sliding_contact.json").is_file():
         return absent("Sliding contact", "sliding_contact", "python -m benchmarks.sliding_contact")
     data = load("sliding_contact", results_dir)
-    rows = [[r["motion"], num(r["friction"], 1), r["samples"], num(r["contact_mean_N"], 2), num(r["contact_peak_N"], 1),
-             num(100 * r["zero_fraction"], 0), num(r["reading_peak_N"], 1)] for r in data["records"]]
+    rows = [[r["motion"], r.get("setting", "-"), num(r["friction"], 1), r["samples"], num(r["contact_mean_N"], 2),
+             num(r["contact_peak_N"], 1), num(100 * r["zero_fraction"], 0), num(r.get("landing_interval_ms"), 0),
+             num(r["reading_peak_N"], 1)] for r in data["records"]]
     return (["## Sliding contact", "",
              "Where the F/T reading's 2 ms spikes come from (`python -m benchmarks.sliding_contact`): HanDD-AMP's "
-             "plug held on the housing's top under AMP2's 2 N push, resting, sliding in x or turning in yaw at 30 % "
-             "of the top speed, per sliding-friction coefficient (the scene's 0.3, then 0.1 and 0). |F_z| of every "
+             "plug on the housing's top under AMP2's 2 N push, resting, sliding in x or turning in yaw at 30 % "
+             "of the top speed, or driven by the scripted expert (its AMP2 steps), per setting: the sliding friction "
+             "(the scene's 0.3, then 0.1 and 0) and contact-solver variants at the scene's friction. |F_z| of every "
              "500 Hz sample: the contact's mean and peak, the share of samples without contact (the plug in the "
-             "air) and the sensor model's peak reading.", "", source("sliding_contact", data), ""]
-            + md_table(("Motion", "Friction", "Samples", "Mean F_z magnitude [N]", "Peak F_z magnitude [N]", "Samples in the air [%]",
-                        "Peak reading [N]"), rows))
+             "air), the median time between touchdowns and the sensor model's peak reading.", "",
+             source("sliding_contact", data), ""]
+            + md_table(("Motion", "Setting", "Friction", "Samples", "Mean F_z magnitude [N]", "Peak F_z magnitude [N]",
+                        "Samples in the air [%]", "Touchdowns every [ms]", "Peak reading [N]"), rows))
 
 
 def section_perceived_guide(results_dir: Path) -> list[str]:

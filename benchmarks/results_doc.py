@@ -30,7 +30,7 @@ README_START = "<!-- table1:start -->"
 README_END = "<!-- table1:end -->"
 #: How docs/results.md links to the result files (relative to docs/).
 LINK = "../benchmarks/results/"
-PROFILE_ORDER = ("paper", "quick")
+PROFILE_ORDER = ("paper", "paper-budget", "quick")
 
 
 def _paper_table1() -> tuple[dict[str, tuple[float, float]], dict]:
@@ -240,6 +240,7 @@ def section_table1(results_dir: Path) -> list[str]:
         lines += old_cycle_time_note(records)
         lines += md_table(TABLE1_HEADER, table1_rows(records, paper, rows_cfg))
         for filename, alt in ((f"table1_curves_{profile}.png", "learning curves"),
+                              (f"table1_curves_{profile}_vs_paper.png", "learning curves beside the paper profile's"),
                               (f"occupancy_{profile}.png", "occupancy of the training steps"),
                               (f"forces_{profile}.png", "contact forces of evaluation rollouts"),
                               (f"generalization_{profile}.png", "zero-shot generalization"),

@@ -9,7 +9,10 @@ for the x slide and the expert, contact-solver variants (``solref`` damping rati
 time constant of 8 ms instead of 4 ms, a pyramidal friction cone, ``impratio`` 10, 10 no-slip
 iterations). If the spikes vanish without friction and survive the solver variants, they are
 friction-driven chatter of the rigid chain plug - F/T sensor - wrist, which a real gripper's compliance
-between the contact and the sensor would filter (see docs/physics.md, "Sliding contact").
+between the contact and the sensor would filter (see docs/physics.md, "Sliding contact"). Last, the
+same command on the sim itself with the rigid grasp every env has and with a compliant one
+(:class:`~share_rl_envs.sim.scene.GraspCompliance`, which no env uses yet): does the compliance filter
+the chatter the sensor reads?
 
     python -m benchmarks.sliding_contact        # writes results/sliding_contact.json
 
@@ -18,7 +21,8 @@ Records: env_id, motion, setting, friction, samples (500 Hz F/T samples measured
 contact_peak_N (|F_z| of the instantaneous contact wrench), zero_fraction (share of samples with
 |F_z| < 0.05 N: the plug in the air), landing_interval_ms (median time between touchdowns, a sample in
 contact after one in the air; ``None`` without any), reading_mean_N / reading_peak_N (the sensor model's
-filtered reading).
+filtered reading); the grasp records add grasp, command, reading_std_N and max_penetration_mm (the deepest
+contact penetration at the limiter ticks).
 """
 
 from __future__ import annotations
@@ -30,8 +34,11 @@ import numpy as np
 
 import share_rl_envs  # noqa: F401  (headless GL before mujoco)
 import mujoco
+from share_rl_envs.core.controller import AxisMode, HybridCommand
 from share_rl_envs.hil import InterventionWrapper, ScriptedOperator
 from share_rl_envs.registration import env_id
+from share_rl_envs.sim.insertion_sim import InsertionSim, SimConfig
+from share_rl_envs.sim.scene import GraspCompliance, SceneConfig
 
 from share_rl.results import write_results
 
@@ -63,6 +70,7 @@ SOLVER_VARIANTS = {
     "noslip 10 iterations": _solver(noslip_iterations=10),
 }
 IN_AIR_N = 0.05
+P, V, F = AxisMode.POSITION, AxisMode.VELOCITY, AxisMode.FORCE
 
 
 def landing_interval_ms(contact: np.ndarray, dt: float) -> float | None:
@@ -108,6 +116,40 @@ def measure(motion: str, setting: str, steps: int, settle: int, seed: int) -> di
             "reading_mean_N": float(reading.mean()), "reading_peak_N": float(reading.max())}
 
 
+#: grasp -> the scene's GraspCompliance (None: rigid, every env's)
+GRASPS = {"rigid": None, "compliant": GraspCompliance()}
+#: motion -> AMP2's command at the sim level: (vx m/s, wc rad/s), z pushed with 2 N (30 % of the top speeds)
+SIM_MOTIONS = {"rest": (0.0, 0.0), "slide_x": (6e-3, 0.0), "yaw": (0.0, 0.225)}
+#: the plug's start for the sim-level measurement: on the housing's top, 20 mm from the slot axis, 0.5 mm above
+SIM_START = (20e-3, 0.0, 0.5e-3)
+
+
+def measure_grasp(grasp: str, motion: str, steps: int, settle: int) -> dict:
+    """AMP2's command (``motion``'s x and yaw speeds, z pushed with 2 N) on the HanDD scene with a rigid or a
+    compliant grasp (:class:`~share_rl_envs.sim.scene.GraspCompliance`), straight on the sim (no env exposes the
+    grasp): |F_z| of every sample after ``settle`` control steps."""
+    sim = InsertionSim(SimConfig(scene=SceneConfig(grasp=GRASPS[grasp])))
+    sim.reset(SIM_START)
+    vx, wc = SIM_MOTIONS[motion]
+    command = HybridCommand((V, V, F, P, P, V), (vx, 0.0, -2.0, 0.0, 0.0, wc))
+    contact, reading, penetration = [], [], 0.0
+    for k in range(settle + steps):
+        stats = sim.step(command)
+        if k >= settle:
+            contact.append(np.abs(sim.last_ft_trace.contact[:, 2]))
+            reading.append(np.abs(sim.last_ft_trace.reading[:, 2]))
+            penetration = max(penetration, stats.max_penetration)
+    contact, reading = np.concatenate(contact), np.concatenate(reading)
+    dt = sim.config.scene.timestep
+    sim.close()
+    return {"env_id": None, "motion": motion, "command": {"vx_m_s": vx, "wc_rad_s": wc, "fz_N": -2.0},
+            "setting": f"{grasp} grasp", "grasp": grasp, "friction": FRICTIONS["scene"], "samples": len(contact),
+            "contact_mean_N": float(contact.mean()), "contact_peak_N": float(contact.max()),
+            "zero_fraction": float((contact < IN_AIR_N).mean()), "landing_interval_ms": landing_interval_ms(contact, dt),
+            "reading_mean_N": float(reading.mean()), "reading_peak_N": float(reading.max()),
+            "reading_std_N": float(reading.std()), "max_penetration_mm": penetration * 1e3}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=10, help="env steps measured (100 ms each)")
@@ -122,6 +164,13 @@ def main() -> None:
         print(f"{motion:8s} {setting:28s}: contact mean {r['contact_mean_N']:.2f} N, peak {r['contact_peak_N']:.1f} N, "
               f"in the air {100 * r['zero_fraction']:.0f} % of samples, touchdowns every {r['landing_interval_ms']} "
               f"ms; reading peak {r['reading_peak_N']:.1f} N", flush=True)
+    for grasp in GRASPS:
+        for motion in SIM_MOTIONS:
+            r = measure_grasp(grasp, motion, args.steps, args.settle)
+            records.append(r)
+            print(f"{motion:8s} {r['setting']:28s}: sensor mean {r['reading_mean_N']:.2f} N, peak "
+                  f"{r['reading_peak_N']:.1f} N, std {r['reading_std_N']:.2f} N; deepest penetration "
+                  f"{r['max_penetration_mm']:.3f} mm", flush=True)
     print("wrote", write_results("sliding_contact", records, quantity="|F_z| in the task frame, every 500 Hz sample"))
 
 

@@ -112,6 +112,37 @@ def crop_intrinsics(fovy_deg: float, crop: tuple[float, float, float], focal: fl
 
 
 @dataclass(frozen=True)
+class GraspCompliance:
+    """A compliant grasp: the plug hangs from the wrist on a spring-damper per axis (three slides, three
+    hinges about the F/T sensor's point), as fingers and pads hold a real plug, so the sensor reads the
+    springs rather than each contact impulse. Not used by any registered env (their grasp is rigid).
+
+    The armatures (reflected inertia of the fingers and wrist, no weight) set the mass the contact acts on:
+    MuJoCo's contact stiffness scales with it, and with the ~25 g plug alone (armature 0.05 kg) a resting
+    plug sank 0.1 mm into the housing and its reading rang by +-0.9 N around a 2 N push; at 0.5 kg it rests
+    at a steady 2.00 N (measured, ``benchmarks/sliding_contact.py``).
+
+    :param linear_stiffness: N/m per translation axis (2 N push: 0.1 mm of deflection at the default).
+    :param angular_stiffness: N m/rad per rotation axis.
+    :param damping_ratio: of each spring with the plug's mass (or inertia) plus armature.
+    :param linear_armature: kg per slide.
+    :param angular_armature: kg m^2 per hinge.
+    """
+
+    linear_stiffness: float = 2.0e4
+    angular_stiffness: float = 20.0
+    damping_ratio: float = 1.0
+    linear_armature: float = 0.5
+    angular_armature: float = 5.0e-4
+
+    def __post_init__(self) -> None:
+        for name in ("linear_stiffness", "angular_stiffness", "damping_ratio", "linear_armature", "angular_armature"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"GraspCompliance.{name} must be > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
 class SceneConfig:
     """Parameters that change the generated geometry.
 
@@ -124,6 +155,7 @@ class SceneConfig:
         fractions (:data:`LOCAL_VIEW`; ``None`` = the full view). Rendered through the camera's
         intrinsics (sensor size and principal point), so a 128 px frame of the crop equals the
         crop of a larger full frame, downsampled, at the cost of a 128 px render.
+    :param grasp: a :class:`GraspCompliance` between wrist and plug; ``None`` (every env's) = rigid.
     """
 
     connector: str | ConnectorSpec = "handd"
@@ -132,6 +164,7 @@ class SceneConfig:
     timestep: float = 0.002
     camera_fovy: float = 55.0
     camera_crop: tuple[float, float, float] | None = LOCAL_VIEW
+    grasp: GraspCompliance | None = None
 
     def __post_init__(self) -> None:
         get_connector(self.connector)
@@ -320,6 +353,8 @@ def _add_wrist_and_plug(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
 
     plug = wrist.add_body(name="plug", pos=[0, 0, -H], gravcomp=1.0)
     plug.add_site(name=FT_SITE, pos=[0, 0, H], size=[2e-3, 0, 0])
+    if cfg.grasp is not None:
+        _add_grasp_joints(plug, cfg.grasp, pos=[0, 0, H])
     latch_faces = {latch.face for latch in c.latches}
     notch_depth = max((latch.protrusion for latch in c.latches), default=0.0) + cfg.clearance + 0.3e-3
     z_low = c.lower_section_height
@@ -357,6 +392,33 @@ def _add_wrist_and_plug(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         else:
             y0, y1 = sorted((sign * n0, sign * n1))
             box(f"plug_key{i}", t0, t1, y0, y1, key.start, H, material="plug_key")
+
+
+def _add_grasp_joints(plug, grasp: GraspCompliance, pos) -> None:
+    """Slides and hinges about ``pos`` (the F/T sensor's point) with :class:`GraspCompliance`'s springs.
+
+    Damping is set from the plug's mass and inertia once its geoms exist (:func:`_damp_grasp`)."""
+    for i, axis in enumerate(("x", "y", "z")):
+        direction = np.eye(3)[i]
+        for kind, stiffness, armature in ((mujoco.mjtJoint.mjJNT_SLIDE, grasp.linear_stiffness, grasp.linear_armature),
+                                          (mujoco.mjtJoint.mjJNT_HINGE, grasp.angular_stiffness,
+                                           grasp.angular_armature)):
+            name = f"grasp_{'slide' if kind == mujoco.mjtJoint.mjJNT_SLIDE else 'hinge'}_{axis}"
+            plug.add_joint(name=name, type=kind, axis=direction, pos=pos, stiffness=stiffness, armature=armature)
+
+
+def _damp_grasp(model: mujoco.MjModel, grasp: GraspCompliance) -> None:
+    """Each grasp joint's damping: ``damping_ratio`` x critical for its spring and its plug mass (or inertia about
+    the hinge, from MuJoCo's own joint-space inertia at the rest pose) plus armature."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    inertia = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, inertia)
+    for j in range(model.njnt):
+        name = model.joint(j).name
+        if name.startswith("grasp_"):
+            dof = model.jnt_dofadr[j]
+            model.dof_damping[dof] = 2.0 * grasp.damping_ratio * np.sqrt(model.jnt_stiffness[j] * inertia[dof, dof])
 
 
 def _add_sensors_and_actuators(spec: mujoco.MjSpec) -> None:
@@ -404,4 +466,8 @@ def build_model(cfg: SceneConfig | None = None, ft_history: int = 0) -> mujoco.M
 
     :param ft_history: see :func:`build_spec`.
     """
-    return build_spec(cfg or SceneConfig(), ft_history).compile()
+    cfg = cfg or SceneConfig()
+    model = build_spec(cfg, ft_history).compile()
+    if cfg.grasp is not None:
+        _damp_grasp(model, cfg.grasp)
+    return model

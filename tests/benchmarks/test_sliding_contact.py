@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmarks.sliding_contact import measure
+from benchmarks.sliding_contact import measure, measure_grasp
 
 
 @pytest.mark.parametrize("motion", ["rest", "slide_x"])
@@ -27,3 +27,9 @@ def test_touchdowns_are_counted_from_in_air_to_contact():
 def test_a_motion_that_ends_before_measuring_names_the_fix():
     with pytest.raises(RuntimeError, match="--settle"):
         measure("slide_x", "scene", steps=1, settle=200, seed=1000)
+
+
+def test_a_plug_resting_in_a_compliant_grasp_reads_the_push_steadily():
+    r = measure_grasp("compliant", "rest", steps=3, settle=5)
+    assert r["reading_mean_N"] == pytest.approx(2.0, abs=0.1) and r["reading_std_N"] < 0.1
+    assert r["max_penetration_mm"] < 0.03  # well inside the 0.2 mm clearance

@@ -418,17 +418,19 @@ def section_perceived_guide(results_dir: Path) -> list[str]:
     data = load("perceived_guide", results_dir)
     axes = ("x_mm", "y_mm", "c_deg")
     rows = [[r["connector"], r["guide"], percent(r["success_rate"]), num(r["cycle_time_s"], 2),
-             axes_text(r["readout_mae"], axes, 2), axes_text(r["readout_bias"], axes, 2),
+             axes_text(r["readout_mae"], axes, 2), axes_text(r.get("near_slot_readout_mae"), axes, 2),
+             axes_text(r.get("near_slot_readout_bias"), axes, 2),
              ", ".join(f"{k} {v}" for k, v in r["failures"].items()) or "-"] for r in data["records"]]
     return (["## Perceived-pose guide", "",
              "A diagnostic of zero-shot transfer, never a learned row (`python -m benchmarks.perceived_guide`): the "
              "proportional AMP guide steered by the plug's pose read from the frozen encoder's features by a "
-             "spatial-embedding head fitted on near-slot frames of HanDD (as a policy trained on HanDD reads it) or "
-             "of procedural connectors (never Wide or TwinKey), beside the same guide on the true pose (privileged), "
-             f"{data['records'][0]['episodes']} seeded rollouts each, the same seeds for every guide. Read-out error "
-             "along the rollouts' steps: perceived minus true pose.", "", source("perceived_guide", data), ""]
+             "spatial-embedding head fitted on frames of the states AMP2 visits, of HanDD (as a policy trained on "
+             "HanDD reads it) or of procedural connectors (never Wide or TwinKey), beside the same guide on the true "
+             f"pose (privileged), {data['records'][0]['episodes']} seeded rollouts each, the same seeds for every "
+             "guide. Read-out error along the rollouts' steps (perceived minus true pose), over every step and over "
+             "the steps within 2 mm of the slot axis.", "", source("perceived_guide", data), ""]
             + md_table(("Connector", "Guide", "Success", "Cycle time of successes [s]",
-                        "Read-out MAE x / y [mm] / yaw [deg]", "Read-out bias x / y [mm] / yaw [deg]", "Failures"),
+                        "MAE x / y [mm] / yaw [deg]", "MAE near the slot", "Bias near the slot", "Failures"),
                        rows))
 
 

@@ -173,7 +173,8 @@ def main() -> None:
     encoder = load_encoder()
     held_out = HELD_OUT + tuple(CONNECTORS[c] for c in CONNECTORS_TESTED[1:] if CONNECTORS[c] not in HELD_OUT)
     t0 = time.perf_counter()
-    poses = amp2_poses(args.frames, args.seed)
+    # shuffled, so each procedural connector's frames come from all over AMP2's states, not from one rollout
+    poses = np.random.default_rng(args.seed).permutation(amp2_poses(args.frames, args.seed))
     print(f"{len(poses)} AMP2 poses from noisy privileged rollouts, {time.perf_counter() - t0:.0f} s", flush=True)
     procedural = np.random.default_rng(args.seed + 100)
     sources = {"handd": (iter(lambda: CONNECTORS["handd"], None), len(poses), False),

@@ -404,11 +404,12 @@ def _write_result(folder: Path, record: dict) -> dict:
     return record
 
 
-def _run_arguments(parser: argparse.ArgumentParser) -> None:
+def _run_arguments(parser: argparse.ArgumentParser, threads_help: str = "torch threads (default: 2)",
+                   threads_default: int | None = 2) -> None:
     parser.add_argument("row", help=f"a Table-1 row or variant ({', '.join(ROWS)}; `share-rl list` shows all)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", default="quick", help=f"the budget, one of {', '.join(PROFILES)} (default: quick)")
-    parser.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
+    parser.add_argument("--threads", type=int, default=threads_default, help=threads_help)
     parser.add_argument("--run-root", type=Path, default=RUN_ROOT, help=f"runs folder (default: {RUN_ROOT})")
     parser.add_argument("--net", type=Path, default=None, metavar="NET.yaml",
                         help="train an AMP row on this MP-Net instead of the hand-written one (YAML or JSON, e.g. "
@@ -458,15 +459,25 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(130)
 
 
+def recorded_threads(row: str, seed: int, profile: str, root: Path = RUN_ROOT, net: MPNet | None = None) -> int:
+    """The torch threads a finished run recorded in its ``result.json`` (2 where it recorded none or is missing)."""
+    try:
+        return int(json.loads((run_dir(row, seed, profile, root, net) / "result.json").read_text()).get("threads") or 2)
+    except (OSError, ValueError):
+        return 2
+
+
 def main_evaluate(argv: list[str] | None = None) -> None:
     """``share-rl evaluate``: redo the final evaluation of a finished run from its saved model."""
     parser = argparse.ArgumentParser(description="Redo the final evaluation of a finished run from its saved model "
                                                  "(rewrites its result.json)")
-    _run_arguments(parser)
+    # an evaluation repeats exactly only at the thread count it ran with (the products sum in another order)
+    _run_arguments(parser, "torch threads (default: the count the run recorded, else 2)", None)
     args = parser.parse_args(argv)
-    th.set_num_threads(args.threads)
     try:
-        reevaluate(args.row, args.seed, args.profile, args.run_root, _read_net(parser, args.net))
+        net = _read_net(parser, args.net)
+        th.set_num_threads(args.threads or recorded_threads(args.row, args.seed, args.profile, args.run_root, net))
+        reevaluate(args.row, args.seed, args.profile, args.run_root, net)
     except (ValueError, FileNotFoundError) as exc:
         parser.error(str(exc))
 

@@ -222,7 +222,9 @@ class StepStats:
         several control steps needs.
     :param reading_samples: how many samples (or ticks) ``sum_abs_reading`` adds up.
     :param max_reading_excess: per-axis max of ``|reading| - active limit`` over the same samples: how far the
-        *measured* wrench went above the bound the limiter set on the commanded one.
+        *measured* wrench went above the bound the limiter set on the commanded one (each streamed sample
+        against the limit in force while it was taken; without the stream, each tick's reading against the
+        limit that tick set from it).
     """
 
     max_abs_wrench: np.ndarray

@@ -114,8 +114,13 @@ def crop_intrinsics(fovy_deg: float, crop: tuple[float, float, float], focal: fl
 @dataclass(frozen=True)
 class GraspCompliance:
     """A compliant grasp: the plug hangs from the wrist on a spring-damper per axis (three slides, three
-    hinges about the F/T sensor's point), as fingers and pads hold a real plug, so the sensor reads the
-    springs rather than each contact impulse. Not used by any registered env (their grasp is rigid).
+    hinges about the F/T sensor's point), as fingers and pads hold a real plug. Not used by any registered
+    env (their grasp is rigid).
+
+    The F/T site stays on the plug, so the modelled sensor reads what passes into the plug: the contact
+    force (plus the plug's own inertia), a fingertip sensor's reading, not a wrist sensor's behind the
+    springs; the armature is joint-space inertia, not a body, and never shows in it. What the compliance
+    changes is the contact: it stays closed where the rigid grasp hops (``benchmarks/sliding_contact.py``).
 
     The armatures (reflected inertia of the fingers and wrist, no weight) set the mass the contact acts on:
     MuJoCo's contact stiffness scales with it, and with the ~25 g plug alone (armature 0.05 kg) a resting

@@ -397,8 +397,8 @@ class InsertionEnv(gym.Env, EzPickle):
         if streamed:
             mean_reading = sum(s.sum_abs_reading for s in streamed) / sum(s.reading_samples for s in streamed)
             reading_excess = np.max([s.max_reading_excess for s in streamed], axis=0)
-        else:  # no control step ran
-            mean_reading, reading_excess = np.zeros(6), -np.asarray(limits, dtype=float)
+        else:  # no control step ran (as max_limit_excess then)
+            mean_reading, reading_excess = np.zeros(6), np.full(6, -np.inf)
         return {
             "is_success": bool(self.sim.is_latched()),
             "primitive": self._primitive_name(),

@@ -42,3 +42,15 @@ def test_an_evaluation_trace_keeps_the_steps_ft_figures():
     result = evaluate(lambda obs: np.zeros(3, np.float32), env, episodes=1, seed=0, record_trace=True)
     step = result["trace"][0]
     assert all(len(step[key]) == 6 for key in TRACED)
+
+
+def test_a_reevaluation_defaults_to_the_thread_count_its_run_recorded(tmp_path):
+    import json
+
+    from share_rl.harness.train import recorded_threads, run_dir
+
+    folder = run_dir("SHaRe-RL", 0, "paper", tmp_path)
+    assert recorded_threads("SHaRe-RL", 0, "paper", tmp_path) == 2  # no run yet
+    folder.mkdir(parents=True)
+    (folder / "result.json").write_text(json.dumps({"threads": 1}))
+    assert recorded_threads("SHaRe-RL", 0, "paper", tmp_path) == 1

@@ -11,8 +11,8 @@ iterations). If the spikes vanish without friction and survive the solver varian
 friction-driven chatter of the rigid chain plug - F/T sensor - wrist, which a real gripper's compliance
 between the contact and the sensor would filter (see docs/physics.md, "Sliding contact"). Last, the
 same command on the sim itself with the rigid grasp every env has and with a compliant one
-(:class:`~share_rl_envs.sim.scene.GraspCompliance`, which no env uses yet): does the compliance filter
-the chatter the sensor reads?
+(:class:`~share_rl_envs.sim.scene.GraspCompliance`, which no env uses yet; its sensor sits behind the
+springs, as a wrist sensor does): does the compliance filter the chatter the sensor reads?
 
     python -m benchmarks.sliding_contact        # writes results/sliding_contact.json
 
@@ -22,7 +22,9 @@ contact_peak_N (|F_z| of the instantaneous contact wrench), zero_fraction (share
 |F_z| < 0.05 N: the plug in the air), landing_interval_ms (median time between touchdowns, a sample in
 contact after one in the air; ``None`` without any), reading_mean_N / reading_peak_N (the sensor model's
 filtered reading); the grasp records add grasp, command, reading_std_N and max_penetration_mm (the deepest
-contact penetration at the limiter ticks).
+contact penetration at the limiter ticks). In the grasp records the contact_* fields and zero_fraction are of
+the sensor's unfiltered samples: the contact itself with the rigid grasp, the force the springs pass on with
+the compliant one (whose sensor sits behind them).
 """
 
 from __future__ import annotations

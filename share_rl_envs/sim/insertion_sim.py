@@ -203,6 +203,14 @@ class SimConfig:
         return int(round(self.limiter_dt / self.scene.timestep))
 
 
+def _subtree_com_from_site(model: mujoco.MjModel, body: int, site: int) -> np.ndarray:
+    """The centre of mass of ``body``'s subtree seen from ``site``, in the site's frame, at the rest pose."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    rot = data.site_xmat[site].reshape(3, 3)
+    return rot.T @ (data.subtree_com[body] - data.site_xpos[site])
+
+
 @dataclass
 class StepStats:
     """What happened during one control step (for ``info`` dicts and benchmarks).
@@ -321,9 +329,14 @@ class InsertionSim:
         # TCP offset from the wrist origin (wrist frame) and plug COM relative to the F/T site (plug frame).
         self._tcp_offset = m.site_pos[self._tcp_site].copy()
         self._ft_pos_in_plug = m.site_pos[self._ft_site].copy()
-        self._plug_com_from_ft = m.body_ipos[self._plug_body] - self._ft_pos_in_plug
+        sensor_body = int(m.site_bodyid[self._ft_site])
+        if sensor_body == self._plug_body:  # the rigid grasp: the sensor on the plug
+            self._plug_com_from_ft = m.body_ipos[self._plug_body] - self._ft_pos_in_plug
+        else:  # a compliant grasp (SceneConfig.grasp): the sensor on the fingers, which carry the plug
+            self._plug_com_from_ft = _subtree_com_from_site(m, sensor_body, self._ft_site)
         self._plug_com_from_ft_list = self._plug_com_from_ft.tolist()
-        self._plug_weight = float(m.body_subtreemass[self._plug_body] * -m.opt.gravity[2])
+        # what hangs below the sensor, tared: the plug (and the fingers, with a compliant grasp)
+        self._plug_weight = float(m.body_subtreemass[sensor_body] * -m.opt.gravity[2])
         self._lower = np.asarray(cfg.pose_lower, float)
         self._upper = np.asarray(cfg.pose_upper, float)
         self._hardware_limit = np.asarray(FREE_SPACE_WRENCH, float)

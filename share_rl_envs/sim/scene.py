@@ -113,25 +113,24 @@ def crop_intrinsics(fovy_deg: float, crop: tuple[float, float, float], focal: fl
 
 @dataclass(frozen=True)
 class GraspCompliance:
-    """A compliant grasp: the plug hangs from the wrist on a spring-damper per axis (three slides, three
-    hinges about the F/T sensor's point), as fingers and pads hold a real plug. Not used by any registered
-    env (their grasp is rigid).
+    """A compliant grasp: the plug held by fingers that hang from the wrist on a spring-damper per axis
+    (three slides, three hinges about the F/T sensor's point), as pads and fingers hold a real plug. Not
+    used by any registered env (their grasp is rigid).
 
-    The F/T site stays on the plug, so the modelled sensor reads what passes into the plug: the contact
-    force (plus the plug's own inertia), a fingertip sensor's reading, not a wrist sensor's behind the
-    springs; the armature is joint-space inertia, not a body, and never shows in it. What the compliance
-    changes is the contact: it stays closed where the rigid grasp hops (``benchmarks/sliding_contact.py``).
+    The fingers are a body of their own (``grasp``: ``linear_armature`` kg, ``angular_armature`` kg m^2
+    about each axis, gravity-compensated like the wrist) carrying the joints and the F/T site, the plug
+    fixed below it. So the modelled sensor sits where a wrist sensor sits, behind the springs: it reads
+    the force they pass on, not each contact impulse (``benchmarks/sliding_contact.py``).
 
-    The armatures (reflected inertia of the fingers and wrist, no weight) set the mass the contact acts on:
-    MuJoCo's contact stiffness scales with it, and with the ~25 g plug alone (armature 0.05 kg) a resting
-    plug sank 0.1 mm into the housing and its reading rang by +-0.9 N around a 2 N push; at 0.5 kg it rests
-    at a steady 2.00 N (measured, ``benchmarks/sliding_contact.py``).
+    The fingers' mass is also the mass the contact acts on, and MuJoCo's contact stiffness scales with it:
+    with the ~25 g plug alone on the springs a resting plug sank 0.1 mm into the housing and its reading
+    rang by +-0.9 N around a 2 N push.
 
     :param linear_stiffness: N/m per translation axis (2 N push: 0.1 mm of deflection at the default).
     :param angular_stiffness: N m/rad per rotation axis.
-    :param damping_ratio: of each spring with the plug's mass (or inertia) plus armature.
-    :param linear_armature: kg per slide.
-    :param angular_armature: kg m^2 per hinge.
+    :param damping_ratio: of each spring with the mass (or inertia) it moves.
+    :param linear_armature: the fingers' mass, kg.
+    :param angular_armature: the fingers' rotational inertia about each axis, kg m^2.
     """
 
     linear_stiffness: float = 2.0e4
@@ -356,10 +355,13 @@ def _add_wrist_and_plug(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
     cam.alt.xyaxes = [*x_cam, *y_cam]
 
-    plug = wrist.add_body(name="plug", pos=[0, 0, -H], gravcomp=1.0)
-    plug.add_site(name=FT_SITE, pos=[0, 0, H], size=[2e-3, 0, 0])
-    if cfg.grasp is not None:
-        _add_grasp_joints(plug, cfg.grasp, pos=[0, 0, H])
+    if cfg.grasp is None:  # rigid: the sensor on the plug itself
+        plug = wrist.add_body(name="plug", pos=[0, 0, -H], gravcomp=1.0)
+        plug.add_site(name=FT_SITE, pos=[0, 0, H], size=[2e-3, 0, 0])
+    else:  # the sensor on the sprung fingers, the plug fixed below them
+        fingers = _add_grasp_body(wrist, cfg.grasp)
+        fingers.add_site(name=FT_SITE, pos=[0, 0, 0], size=[2e-3, 0, 0])
+        plug = fingers.add_body(name="plug", pos=[0, 0, -H], gravcomp=1.0)
     latch_faces = {latch.face for latch in c.latches}
     notch_depth = max((latch.protrusion for latch in c.latches), default=0.0) + cfg.clearance + 0.3e-3
     z_low = c.lower_section_height
@@ -399,22 +401,26 @@ def _add_wrist_and_plug(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
             box(f"plug_key{i}", t0, t1, y0, y1, key.start, H, material="plug_key")
 
 
-def _add_grasp_joints(plug, grasp: GraspCompliance, pos) -> None:
-    """Slides and hinges about ``pos`` (the F/T sensor's point) with :class:`GraspCompliance`'s springs.
-
-    Damping is set from the plug's mass and inertia once its geoms exist (:func:`_damp_grasp`)."""
+def _add_grasp_body(wrist, grasp: GraspCompliance):
+    """The fingers (:class:`GraspCompliance`): a body at the F/T sensor's point (the wrist's origin) on three
+    sprung slides and three sprung hinges; damping is set once the model is compiled (:func:`_damp_grasp`)."""
+    fingers = wrist.add_body(name="grasp", pos=[0, 0, 0], gravcomp=1.0)
+    fingers.explicitinertial = True
+    fingers.mass = grasp.linear_armature
+    fingers.ipos = [0, 0, 0]
+    fingers.inertia = [grasp.angular_armature] * 3
     for i, axis in enumerate(("x", "y", "z")):
         direction = np.eye(3)[i]
-        for kind, stiffness, armature in ((mujoco.mjtJoint.mjJNT_SLIDE, grasp.linear_stiffness, grasp.linear_armature),
-                                          (mujoco.mjtJoint.mjJNT_HINGE, grasp.angular_stiffness,
-                                           grasp.angular_armature)):
-            name = f"grasp_{'slide' if kind == mujoco.mjtJoint.mjJNT_SLIDE else 'hinge'}_{axis}"
-            plug.add_joint(name=name, type=kind, axis=direction, pos=pos, stiffness=stiffness, armature=armature)
+        fingers.add_joint(name=f"grasp_slide_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=direction,
+                          stiffness=grasp.linear_stiffness)
+        fingers.add_joint(name=f"grasp_hinge_{axis}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=direction,
+                          stiffness=grasp.angular_stiffness)
+    return fingers
 
 
 def _damp_grasp(model: mujoco.MjModel, grasp: GraspCompliance) -> None:
-    """Each grasp joint's damping: ``damping_ratio`` x critical for its spring and its plug mass (or inertia about
-    the hinge, from MuJoCo's own joint-space inertia at the rest pose) plus armature."""
+    """Each grasp joint's damping: ``damping_ratio`` x critical for its spring and the mass (or inertia about the
+    hinge) it moves, fingers and plug, from MuJoCo's own joint-space inertia at the rest pose."""
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     inertia = np.zeros((model.nv, model.nv))

@@ -9,12 +9,14 @@ Per (id, policy) record: ``steps``, ``amp_samples`` (500 Hz F/T samples inside t
 AMP2 in AMP envs, every step in 6-DoF envs), ``peak_N`` (per axis, max |reading| there, N and Nm),
 ``peak_contact_N`` (the same for the unfiltered contact wrench), ``sustained_excess_N`` (per axis,
 the largest 100 ms mean of ``|reading| - active limit``; <= 0 means the limit held on average),
-``f_max`` (30 N, 10 Nm), ``sim_unstable`` (episodes that blew up) and the outcomes. Target under
+``f_max`` (30 N, 10 Nm), ``sim_unstable`` (episodes that blew up), the outcomes and ``grasp`` (``--grasp``:
+every env's rigid grasp, or the opt-in compliant one, ``share_rl_envs.sim.scene.GraspCompliance``). Target under
 the adaptive limiter, during AMP2 (``target_applies``: the AMP envs): no sustained excess above 1 N
 (0.1 Nm) and no peak above f_max. The 6-DoF envs are recorded for comparison: there the policy
 drives z itself at up to 20 mm/s, and nothing structures the contact.
 
-    python -m benchmarks.force_safety            # writes results/force_safety.json
+    python -m benchmarks.force_safety            # merges into results/force_safety.json
+    python -m benchmarks.force_safety --grasp compliant --ids ShareRL/HanDD-AMP-v3   # the compliant grasp
 """
 
 from __future__ import annotations
@@ -27,9 +29,10 @@ import share_rl_envs  # noqa: F401
 import gymnasium as gym
 import numpy as np
 
-from share_rl.results import write_results
+from share_rl.results import merge_results
 from share_rl_envs.core.limiters import FREE_SPACE_WRENCH
 from share_rl_envs.registration import ENV_IDS, TABLE
+from share_rl_envs.sim.scene import GraspCompliance
 
 POLICIES = ("random", "saturating", "sign_flip")
 #: Window of the sustained excess, s (the paper's controller settles contact in ~0.3 s).
@@ -79,11 +82,16 @@ def sustained_excess(excess: np.ndarray, window: int) -> np.ndarray:
     return ((csum[window:] - csum[:-window]) / window).max(axis=0)
 
 
-def soak(env_id: str, policy: str, steps: int, seed: int = 0) -> dict:
-    """Run ``policy`` for ``steps`` env steps on ``env_id``; return the record (see the module docstring)."""
+#: grasp -> the env's ``grasp`` argument: every env's rigid grasp, or the opt-in compliant one (docs/physics.md)
+GRASPS = {"rigid": None, "compliant": GraspCompliance()}
+
+
+def soak(env_id: str, policy: str, steps: int, seed: int = 0, grasp: str = "rigid") -> dict:
+    """Run ``policy`` for ``steps`` env steps on ``env_id`` with ``grasp`` (a :data:`GRASPS` name); return the
+    record (see the module docstring)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        env = gym.make(env_id, vision=False)
+        env = gym.make(env_id, vision=False, grasp=GRASPS[grasp])
     sim = env.unwrapped.sim
     if sim.config.ft_bandwidth_hz is None:
         raise ValueError(f"{env_id} has no streamed F/T reading (ft_bandwidth_hz=None); soak a v2 or newer id")
@@ -135,12 +143,13 @@ def soak(env_id: str, policy: str, steps: int, seed: int = 0) -> dict:
         np.maximum(best_excess, sustained_excess(np.concatenate(episode_excess), window), out=best_excess)
     env.close()
     return {
-        "env_id": env_id, "policy": policy, "limiter": sim.config.limiter, "steps": done_steps,
+        "env_id": env_id, "policy": policy, "grasp": grasp, "limiter": sim.config.limiter, "steps": done_steps,
         "episodes": episodes, "amp_samples": samples, "ft_bandwidth_hz": sim.config.ft_bandwidth_hz,
         "peak_N": dict(zip(AXES, peak.tolist())), "peak_contact_N": dict(zip(AXES, peak_contact.tolist())),
         "sustained_excess_N": dict(zip(AXES, best_excess.tolist())),
         "f_max": dict(zip(AXES, FREE_SPACE_WRENCH)), "sim_unstable": unstable, "outcomes": outcomes,
         "learned_part": "AMP2" if structured else "the whole episode", "target_applies": structured,
+        "sustained_window_s": SUSTAINED_WINDOW_S,
         "wall_s": time.perf_counter() - start,
     }
 
@@ -157,12 +166,14 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=10_000, help="env steps per (id, policy)")
     parser.add_argument("--ids", nargs="*", default=None, help="env ids (default: every newest id with its own physics)")
     parser.add_argument("--policies", nargs="*", default=list(POLICIES), choices=POLICIES)
+    parser.add_argument("--grasp", choices=list(GRASPS), default="rigid",
+                        help="the envs' rigid grasp (default) or the opt-in compliant one")
     parser.add_argument("--out", default="force_safety", help="results name")
     args = parser.parse_args()
     records = []
     for env_id in args.ids or soak_ids():
         for policy in args.policies:
-            r = soak(env_id, policy, args.steps)
+            r = soak(env_id, policy, args.steps, grasp=args.grasp)
             r["meets_target"] = meets_target(r)
             records.append(r)
             peak = " ".join(f"{a}={r['peak_N'][a]:.1f}" for a in AXES)
@@ -170,7 +181,11 @@ def main() -> None:
             verdict = ("ok" if r["meets_target"] else "MISSED") if r["target_applies"] else "no target (6-DoF)"
             print(f"{env_id:28s} {policy:10s} peak {peak} | sustained excess {excess} | unstable {r['sim_unstable']} "
                   f"| {verdict} ({r['wall_s']:.0f} s)", flush=True)
-    print("wrote", write_results(args.out, records, sustained_window_s=SUSTAINED_WINDOW_S))
+    # records replace their own (id, policy, grasp) only, so soaks of a few ids or of each grasp add up
+    measured = {(r["env_id"], r["policy"], r["grasp"]) for r in records}
+    merge_results(args.out, records, lambda r: (r["env_id"], r["policy"], r.get("grasp", "rigid")) in measured,
+                  record_git_rev=True)
+    print(f"merged {len(records)} records into {args.out}.json (window {SUSTAINED_WINDOW_S} s)")
 
 
 if __name__ == "__main__":

@@ -84,8 +84,10 @@ class HanDDAMPEnv(InsertionEnv):
     `cycle_time`, everything up to the episode end), `camera_crop` (the part of the full 55 deg
     wrist view that `image` shows, `(u, v, side)` fractions of its width and height: centre, u right
     and v down, and side; default `share_rl_envs.sim.scene.LOCAL_VIEW` = `(0.5, 0.55, 0.7)`; `None` =
-    v2's full view). The arguments of an older version together give its behaviour and warn
-    (`OutdatedEnvWarning`).
+    v2's full view), `grasp` (default `None`, rigid, as every version has it: a
+    `share_rl_envs.sim.scene.GraspCompliance` holds the plug on sprung fingers that carry the F/T
+    sensor, an experiment towards a later version, docs/physics.md "Sliding contact"). The arguments
+    of an older version together give its behaviour and warn (`OutdatedEnvWarning`).
 
     `net` (default `None`: the paper's hand-written net above): another MP-Net with exactly one
     learned primitive (an `MPNet`, its dict, YAML/JSON text or a path), e.g. one inferred from

@@ -38,7 +38,7 @@ from share_rl_envs.sim.insertion_sim import (
     SimConfig,
     StepStats,
 )
-from share_rl_envs.sim.scene import LOCAL_VIEW, SceneConfig, check_crop
+from share_rl_envs.sim.scene import LOCAL_VIEW, GraspCompliance, SceneConfig, check_crop
 from share_rl_envs.tasks.handd_net import HanDDNetParams
 from share_rl_envs.viewer import DisplayError, FrameWindow, has_display
 
@@ -111,6 +111,7 @@ class InsertionEnv(gym.Env, EzPickle):
         level_on_approach: bool = True,
         paper_cycle_time: bool = True,
         camera_crop: tuple[float, float, float] | None = LOCAL_VIEW,
+        grasp: GraspCompliance | None = None,
         **unknown,
     ) -> None:
         EzPickle.__init__(
@@ -122,6 +123,7 @@ class InsertionEnv(gym.Env, EzPickle):
             require_in_slot=require_in_slot, ft_bandwidth_hz=ft_bandwidth_hz, force_speed_limit=force_speed_limit,
             position_speed_limit=position_speed_limit, bounded_velocity_lead=bounded_velocity_lead,
             level_on_approach=level_on_approach, paper_cycle_time=paper_cycle_time, camera_crop=camera_crop,
+            grasp=grasp,
         )
         if unknown:
             valid = parameter_names(InsertionEnv.__init__)
@@ -154,6 +156,9 @@ class InsertionEnv(gym.Env, EzPickle):
         level_on_approach = check_bool(level_on_approach, "level_on_approach")
         self.paper_cycle_time = check_bool(paper_cycle_time, "paper_cycle_time")
         camera_crop = None if camera_crop is None else check_crop(camera_crop)
+        if grasp is not None and not isinstance(grasp, GraspCompliance):
+            raise TypeError(f"grasp must be a share_rl_envs.sim.scene.GraspCompliance or None (rigid), got "
+                            f"{type(grasp).__name__}")
         if render_mode == "human" and not has_display():
             raise DisplayError("render_mode='human' needs a display: set DISPLAY or run under xvfb-run; or use "
                                "render_mode='rgb_array' and save the frames")
@@ -175,7 +180,8 @@ class InsertionEnv(gym.Env, EzPickle):
         speed_limit = None if force_speed_limit is None else (float(force_speed_limit),) * 3 + DEFAULT_FORCE_SPEED_LIMIT[3:]
         self.sim = InsertionSim(
             SimConfig(
-                scene=SceneConfig(connector=spec, clearance=clearance, chamfer=chamfer, camera_crop=camera_crop),
+                scene=SceneConfig(connector=spec, clearance=clearance, chamfer=chamfer, camera_crop=camera_crop,
+                                  grasp=grasp),
                 limiter=limiter,
                 limiter_kwargs=limiter_kwargs,
                 sensor_noise=FTSensorNoise(enabled=bool(sensor_noise)),

@@ -59,3 +59,10 @@ def test_sustained_excess_is_the_largest_window_mean() -> None:
     got = force_safety.sustained_excess(excess, window=5)
     assert got[2] == 9.0 / 5 and got[0] == 0.0
     assert np.all(force_safety.sustained_excess(excess[:4], window=5) == -np.inf)
+
+
+def test_a_soak_runs_with_the_grasp_it_names() -> None:
+    from benchmarks.force_safety import soak
+
+    record = soak("ShareRL/HanDD-AMP-v3", "random", steps=15, grasp="compliant")
+    assert record["grasp"] == "compliant" and record["amp_samples"] > 0 and record["sim_unstable"] == 0

@@ -94,7 +94,7 @@ def test_force_safety_and_interventions_sections_follow_their_files(tmp_path):
             "operator": 2}])
     text = results_doc.render_results(results)
     force = text[text.index("## Force safety"):text.index("## Interventions over training")]
-    assert "| ShareRL/HanDD-AMP-v2 | `random` | 10000 | 1.5 / 2.5 / 27.2 | 0.12 / 0.25 / 0.38 |" in force
+    assert "| ShareRL/HanDD-AMP-v2 | `random` | rigid | 10000 | 1.5 / 2.5 / 27.2 | 0.12 / 0.25 / 0.38 |" in force
     assert "| -4.00 / -4.00 / 0.50 | -0.400 / -0.400 / - | ✓ | ✓ | 0 |" in force
     assert f"({results_doc.LINK}force_safety.json)" in force
     interventions = text[text.index("## Interventions over training"):]

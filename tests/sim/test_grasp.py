@@ -61,3 +61,14 @@ def test_a_free_plug_in_a_compliant_grasp_reads_nothing_once_tared():
 def test_grasp_parameters_are_checked():
     with pytest.raises(ValueError, match="linear_stiffness"):
         GraspCompliance(linear_stiffness=0.0)
+
+
+def test_an_env_takes_a_compliant_grasp_and_names_a_wrong_one():
+    import gymnasium as gym
+
+    import share_rl_envs  # noqa: F401
+
+    env = gym.make("ShareRL/HanDD-AMP-v3", vision=False, grasp=GraspCompliance())
+    assert env.unwrapped.sim.model.body("grasp").mass[0] == GraspCompliance().linear_armature
+    with pytest.raises(TypeError, match="GraspCompliance"):
+        gym.make("ShareRL/HanDD-AMP-v3", vision=False, grasp="soft")

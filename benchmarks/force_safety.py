@@ -5,9 +5,10 @@ Policies (``POLICIES``), each for ``--steps`` env steps per id, episodes reset a
 ``sign_flip`` (every axis at +-1, all signs flipped every step). Wrist images are not rendered
 (``vision=False``; images do not change the physics), so the NoVision id is covered by HanDD-AMP.
 
-Per (id, policy) record: ``steps``, ``amp_samples`` (500 Hz F/T samples inside the learned part:
+Per (id, policy, grasp) record: ``steps``, ``amp_samples`` (500 Hz F/T samples inside the learned part:
 AMP2 in AMP envs, every step in 6-DoF envs), ``peak_N`` (per axis, max |reading| there, N and Nm),
-``peak_contact_N`` (the same for the unfiltered contact wrench), ``sustained_excess_N`` (per axis,
+``peak_contact_N`` (the same for the sensor's unfiltered samples: the contact wrench with the rigid grasp, the
+springs' force with the compliant one, whose sensor sits behind them), ``sustained_excess_N`` (per axis,
 the largest 100 ms mean of ``|reading| - active limit``; <= 0 means the limit held on average),
 ``f_max`` (30 N, 10 Nm), ``sim_unstable`` (episodes that blew up), the outcomes and ``grasp`` (``--grasp``:
 every env's rigid grasp, or the opt-in compliant one, ``share_rl_envs.sim.scene.GraspCompliance``). Target under
@@ -181,10 +182,15 @@ def main() -> None:
             verdict = ("ok" if r["meets_target"] else "MISSED") if r["target_applies"] else "no target (6-DoF)"
             print(f"{env_id:28s} {policy:10s} peak {peak} | sustained excess {excess} | unstable {r['sim_unstable']} "
                   f"| {verdict} ({r['wall_s']:.0f} s)", flush=True)
-    # records replace their own (id, policy, grasp) only, so soaks of a few ids or of each grasp add up
-    measured = {(r["env_id"], r["policy"], r["grasp"]) for r in records}
-    merge_results(args.out, records, lambda r: (r["env_id"], r["policy"], r.get("grasp", "rigid")) in measured,
-                  record_git_rev=True)
+    # a soak of every id replaces every stored record of its grasp (older ids included); with --ids only their own
+    # (id, policy), so soaks of a few ids or of each grasp add up
+    measured = {(r["env_id"], r["policy"]) for r in records}
+
+    def replaces(stored: dict) -> bool:
+        same_grasp = stored.get("grasp", "rigid") == args.grasp
+        return same_grasp and (args.ids is None or (stored["env_id"], stored["policy"]) in measured)
+
+    merge_results(args.out, records, replaces, record_git_rev=True)
     print(f"merged {len(records)} records into {args.out}.json (window {SUSTAINED_WINDOW_S} s)")
 
 

@@ -377,21 +377,23 @@ def section_force_safety(results_dir: Path) -> list[str]:
     rows = [[r["env_id"], f"`{r['policy']}`", r.get("grasp", "rigid"), r["steps"], axes_text(r["peak_N"], AXES[:3]),
              axes_text(r["peak_N"], AXES[3:], 2), axes_text(r["sustained_excess_N"], AXES[:3], 2),
              axes_text(r["sustained_excess_N"], AXES[3:], 3), mark(r.get("target_applies")),
-             mark(r.get("meets_target")) if r.get("target_applies") else "-", r["sim_unstable"]]
+             mark(r.get("meets_target")) if r.get("target_applies") else "-", r["sim_unstable"],
+             f"`{r['git_rev'][:7]}`" if r.get("git_rev") else "-"]
             for r in sorted(data["records"], key=lambda r: (r.get("grasp", "rigid") != "rigid", r["env_id"], r["policy"]))]
     return (["## Force safety", "",
              "Adversarial soak (`python -m benchmarks.force_safety`): random, saturating and sign-flipping "
-             "actions on every newest env id with its own physics, the F/T reading of every 500 Hz sample "
+             "actions on every env id with its own physics (the ids of the version each record measured), the F/T reading of every 500 Hz sample "
              "during the learned part (AMP2 in the AMP envs, the whole episode in 6-DoF envs) against the active "
              f"limits. Peak: max |reading| per axis. Sustained excess: the largest {num(window, 1)} s mean of "
              "|reading| - active limit per axis (≤ 0: the limit held on average; - = no samples). Target, "
              "during AMP2 under the adaptive limiter (the AMP envs): no sustained excess above 1 N (0.1 Nm) "
              "and no peak above f_max (30 N, 10 Nm); the 6-DoF envs are recorded for comparison. Grasp: every env's "
-             "rigid one, or the opt-in compliant one (`--grasp compliant`, docs/physics.md). Unstable: "
+             "rigid one, or the opt-in compliant one (`--grasp compliant`, docs/physics.md; its reading is the "
+             "sensor's behind the springs, the plug's contact force can be larger). Unstable: "
              "episodes whose physics blew up.", "", source("force_safety", data), ""]
             + md_table(("Env", "Policy", "Grasp", "Steps", "Peak x / y / z [N]", "Peak a / b / c [Nm]",
                         "Sustained excess x / y / z [N]", "Sustained excess a / b / c [Nm]", "Target applies",
-                        "Meets target", "Unstable episodes"), rows))
+                        "Meets target", "Unstable episodes", "Measured at"), rows))
 
 
 def section_sliding_contact(results_dir: Path) -> list[str]:

@@ -78,7 +78,7 @@ from share_rl_envs.core.limiters import (
 )
 from share_rl_envs.core.rotations import cross_rows
 from share_rl_envs.core.sensor import FTLowPass, FTSensorModel, FTSensorNoise
-from share_rl_envs.sim.scene import FT_SITE, TCP_SITE, SceneConfig, build_model, mujoco
+from share_rl_envs.sim.scene import FT_SITE, PLUG_TIP_SITE, TCP_SITE, SceneConfig, build_model, mujoco
 
 BACKENDS = ("actuator", "python")
 LIMITERS = tuple(LIMITER_CLASSES)  # ("adaptive", "static", "reference_error")
@@ -313,6 +313,8 @@ class InsertionSim:
         self._wrist_body = m.body("wrist").id
         self._plug_body = m.body("plug").id
         self._tcp_site = m.site(TCP_SITE).id
+        # where depth and seating are judged: the plug's tip (the TCP itself with the rigid grasp)
+        self._tip_site = m.site(PLUG_TIP_SITE).id if cfg.scene.grasp is not None else self._tcp_site
         self._ft_site = m.site(FT_SITE).id
         self._latch_qpos = np.array([m.jnt_qposadr[m.joint(f"latch{i}").id] for i in range(len(self.connector.latches))], dtype=int)
         self._latch_protrusion = np.array([latch.protrusion for latch in self.connector.latches])
@@ -571,7 +573,7 @@ class InsertionSim:
 
     def insertion_depth(self) -> float:
         """Depth of the plug tip below the slot's top face, m (negative above it)."""
-        return float(-self.data.site_xpos[self._tcp_site][2])
+        return float(-self.data.site_xpos[self._tip_site][2])
 
     def is_seated(self) -> bool:
         """Plug tip at the slot floor and inside the slot (not pushed down beside the housing).
@@ -580,7 +582,7 @@ class InsertionSim:
         """
         in_slot = True
         if self.config.require_in_slot:
-            x, y = self.data.site_xpos[self._tcp_site][:2]
+            x, y = self.data.site_xpos[self._tip_site][:2]
             in_slot = abs(x) <= SEATED_LATERAL_TOLERANCE and abs(y) <= SEATED_LATERAL_TOLERANCE
         return bool(in_slot and self.insertion_depth() >= self.connector.depth - SEATED_TOLERANCE)
 

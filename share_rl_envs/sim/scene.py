@@ -74,6 +74,8 @@ AXES = ("x", "y", "z", "a", "b", "c")
 
 # Names used by the simulation to look things up.
 TCP_SITE = "tcp_ctrl"
+#: The plug's tip on the plug body (only with a compliant grasp; with the rigid one it is the TCP).
+PLUG_TIP_SITE = "plug_tip"
 TASK_FRAME_SITE = "task_frame"
 FT_SITE = "ft"
 WRIST_CAMERA = "wrist_cam"
@@ -117,10 +119,13 @@ class GraspCompliance:
     (three slides, three hinges about the F/T sensor's point), as pads and fingers hold a real plug. Not
     used by any registered env (their grasp is rigid).
 
-    The fingers are a body of their own (``grasp``: ``linear_armature`` kg, ``angular_armature`` kg m^2
+    The fingers are a body of their own (``grasp``: ``fingers_mass`` kg, ``fingers_inertia`` kg m^2
     about each axis, gravity-compensated like the wrist) carrying the joints and the F/T site, the plug
     fixed below it. So the modelled sensor sits where a wrist sensor sits, behind the springs: it reads
-    the force they pass on, not each contact impulse (``benchmarks/sliding_contact.py``).
+    the force they pass on, not each contact impulse (``benchmarks/sliding_contact.py``), and, as a wrist
+    sensor does, the inertia of what hangs below it (fingers and plug, ~0.53 kg, times their
+    acceleration). The contact itself can be larger than the reading. Depth and seating are judged at
+    the plug's own tip (``PLUG_TIP_SITE``), which lags the wrist's TCP by the springs' deflection.
 
     The fingers' mass is also the mass the contact acts on, and MuJoCo's contact stiffness scales with it:
     with the ~25 g plug alone on the springs a resting plug sank 0.1 mm into the housing and its reading
@@ -129,18 +134,18 @@ class GraspCompliance:
     :param linear_stiffness: N/m per translation axis (2 N push: 0.1 mm of deflection at the default).
     :param angular_stiffness: N m/rad per rotation axis.
     :param damping_ratio: of each spring with the mass (or inertia) it moves.
-    :param linear_armature: the fingers' mass, kg.
-    :param angular_armature: the fingers' rotational inertia about each axis, kg m^2.
+    :param fingers_mass: the fingers' mass, kg.
+    :param fingers_inertia: the fingers' rotational inertia about each axis, kg m^2.
     """
 
     linear_stiffness: float = 2.0e4
     angular_stiffness: float = 20.0
     damping_ratio: float = 1.0
-    linear_armature: float = 0.5
-    angular_armature: float = 5.0e-4
+    fingers_mass: float = 0.5
+    fingers_inertia: float = 5.0e-4
 
     def __post_init__(self) -> None:
-        for name in ("linear_stiffness", "angular_stiffness", "damping_ratio", "linear_armature", "angular_armature"):
+        for name in ("linear_stiffness", "angular_stiffness", "damping_ratio", "fingers_mass", "fingers_inertia"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"GraspCompliance.{name} must be > 0, got {value!r}")
@@ -362,6 +367,8 @@ def _add_wrist_and_plug(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         fingers = _add_grasp_body(wrist, cfg.grasp)
         fingers.add_site(name=FT_SITE, pos=[0, 0, 0], size=[2e-3, 0, 0])
         plug = fingers.add_body(name="plug", pos=[0, 0, -H], gravcomp=1.0)
+        # the plug's own tip: the wrist's TCP leads it by the springs' deflection, so depth and seating read this
+        plug.add_site(name=PLUG_TIP_SITE, pos=[0, 0, 0], size=[1e-3, 0, 0])
     latch_faces = {latch.face for latch in c.latches}
     notch_depth = max((latch.protrusion for latch in c.latches), default=0.0) + cfg.clearance + 0.3e-3
     z_low = c.lower_section_height
@@ -406,9 +413,9 @@ def _add_grasp_body(wrist, grasp: GraspCompliance):
     sprung slides and three sprung hinges; damping is set once the model is compiled (:func:`_damp_grasp`)."""
     fingers = wrist.add_body(name="grasp", pos=[0, 0, 0], gravcomp=1.0)
     fingers.explicitinertial = True
-    fingers.mass = grasp.linear_armature
+    fingers.mass = grasp.fingers_mass
     fingers.ipos = [0, 0, 0]
-    fingers.inertia = [grasp.angular_armature] * 3
+    fingers.inertia = [grasp.fingers_inertia] * 3
     for i, axis in enumerate(("x", "y", "z")):
         direction = np.eye(3)[i]
         fingers.add_joint(name=f"grasp_slide_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=direction,

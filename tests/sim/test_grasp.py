@@ -26,7 +26,7 @@ def test_a_compliant_grasp_is_sprung_critically_damped_fingers_about_the_sensor(
     joints = [model.joint(j) for j in range(model.njnt) if model.joint(j).name.startswith("grasp_")]
     assert len(joints) == 6 and all(j.bodyid[0] == fingers for j in joints)
     assert model.site_bodyid[model.site(FT_SITE).id] == fingers and model.body("plug").parentid[0] == fingers
-    assert model.body_mass[fingers] == grasp.linear_armature
+    assert model.body_mass[fingers] == grasp.fingers_mass
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     inertia = np.zeros((model.nv, model.nv))
@@ -36,7 +36,7 @@ def test_a_compliant_grasp_is_sprung_critically_damped_fingers_about_the_sensor(
         assert model.dof_damping[d] == pytest.approx(2 * np.sqrt(j.stiffness[0] * inertia[d, d]), rel=1e-9)
         assert np.allclose(data.xanchor[j.id], data.site_xpos[model.site(FT_SITE).id])  # about the sensor's point
     slide = model.joint("grasp_slide_z").dofadr[0]
-    assert inertia[slide, slide] == pytest.approx(grasp.linear_armature + model.body("plug").subtreemass[0])
+    assert inertia[slide, slide] == pytest.approx(grasp.fingers_mass + model.body("plug").subtreemass[0])
 
 
 def test_the_sensor_behind_the_springs_reads_what_they_pass_on():
@@ -50,12 +50,24 @@ def test_the_sensor_behind_the_springs_reads_what_they_pass_on():
         assert sim.contact_wrench()[2] == pytest.approx(spring, abs=1e-3)
 
 
-def test_a_free_plug_in_a_compliant_grasp_reads_nothing_once_tared():
+@pytest.mark.parametrize("rotvec", [(0.0, 0.0, 0.0), (0.25, -0.15, 0.6)])
+def test_a_free_plug_in_a_compliant_grasp_reads_nothing_once_tared(rotvec):
+    """Held still, level or tilted (the centre of mass then levers about the sensor), it reads 0."""
     sim = InsertionSim(SimConfig(scene=SceneConfig(grasp=GraspCompliance())))
-    sim.reset((0.0, 0.0, 0.02))
+    sim.reset((0.0, 0.0, 0.02), rotvec)
+    for _ in range(8):
+        sim.step(HybridCommand((P,) * 6, (0.0, 0.0, 0.02, *rotvec)))
+    assert np.abs(sim.contact_wrench()).max() < 2e-3
+
+
+def test_depth_is_the_plugs_own_under_a_compliant_grasp():
+    """Pressed on the housing's top, the wrist's TCP sinks by the springs' deflection; the plug does not."""
+    sim = InsertionSim(SimConfig(scene=SceneConfig(grasp=GraspCompliance())))
+    sim.reset((20e-3, 0.0, 0.5e-3))
     for _ in range(5):
-        sim.step(HybridCommand((P,) * 6, (0.0, 0.0, 0.02, 0.0, 0.0, 0.0)))
-    assert np.abs(sim.contact_wrench()).max() < 1e-3
+        sim.step(HybridCommand((V, V, F, P, P, V), (0.0, 0.0, -6.0, 0.0, 0.0, 0.0)))
+    assert -sim.tcp_pose6()[2] > 0.2e-3  # the TCP (the wrist's) went below the top face ...
+    assert abs(sim.insertion_depth()) < 0.05e-3 and not sim.is_seated()  # ... the plug's tip stays on it
 
 
 def test_grasp_parameters_are_checked():
@@ -69,6 +81,6 @@ def test_an_env_takes_a_compliant_grasp_and_names_a_wrong_one():
     import share_rl_envs  # noqa: F401
 
     env = gym.make("ShareRL/HanDD-AMP-v3", vision=False, grasp=GraspCompliance())
-    assert env.unwrapped.sim.model.body("grasp").mass[0] == GraspCompliance().linear_armature
+    assert env.unwrapped.sim.model.body("grasp").mass[0] == GraspCompliance().fingers_mass
     with pytest.raises(TypeError, match="GraspCompliance"):
         gym.make("ShareRL/HanDD-AMP-v3", vision=False, grasp="soft")

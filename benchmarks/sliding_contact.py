@@ -111,10 +111,14 @@ def measure(motion: str, setting: str, steps: int, settle: int, seed: int) -> di
                            "pass a smaller --settle or another --seed")
     contact, reading = np.concatenate(contact), np.concatenate(reading)
     return {"env_id": eid, "motion": motion, "action": None if MOTIONS[motion] is None else list(MOTIONS[motion]),
-            "setting": setting, "friction": friction, "samples": len(contact),
-            "contact_mean_N": float(contact.mean()), "contact_peak_N": float(contact.max()),
-            "zero_fraction": float((contact < IN_AIR_N).mean()),
-            "landing_interval_ms": landing_interval_ms(contact, sim.config.scene.timestep),
+            "setting": setting, "friction": friction, **sample_stats(contact, reading, sim.config.scene.timestep)}
+
+
+def sample_stats(contact: np.ndarray, reading: np.ndarray, dt: float) -> dict:
+    """A record's figures of the |F_z| samples: contact mean and peak, the share in the air, touchdown interval,
+    reading mean and peak."""
+    return {"samples": len(contact), "contact_mean_N": float(contact.mean()), "contact_peak_N": float(contact.max()),
+            "zero_fraction": float((contact < IN_AIR_N).mean()), "landing_interval_ms": landing_interval_ms(contact, dt),
             "reading_mean_N": float(reading.mean()), "reading_peak_N": float(reading.max())}
 
 
@@ -145,11 +149,9 @@ def measure_grasp(grasp: str, motion: str, steps: int, settle: int) -> dict:
     dt = sim.config.scene.timestep
     sim.close()
     return {"env_id": None, "motion": motion, "command": {"vx_m_s": vx, "wc_rad_s": wc, "fz_N": -2.0},
-            "setting": f"{grasp} grasp", "grasp": grasp, "friction": FRICTIONS["scene"], "samples": len(contact),
-            "contact_mean_N": float(contact.mean()), "contact_peak_N": float(contact.max()),
-            "zero_fraction": float((contact < IN_AIR_N).mean()), "landing_interval_ms": landing_interval_ms(contact, dt),
-            "reading_mean_N": float(reading.mean()), "reading_peak_N": float(reading.max()),
-            "reading_std_N": float(reading.std()), "max_penetration_mm": penetration * 1e3}
+            "setting": f"{grasp} grasp", "grasp": grasp, "friction": FRICTIONS["scene"],
+            **sample_stats(contact, reading, dt), "reading_std_N": float(reading.std()),
+            "max_penetration_mm": penetration * 1e3}
 
 
 def main() -> None:
